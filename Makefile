@@ -4,6 +4,7 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+BENCH_STAMP := $(VENV)/.installed-bench
 
 .DEFAULT_GOAL := help
 .PHONY: help install test lint sweep linear paper bench clean
@@ -39,10 +40,17 @@ paper: install ## reproduce the paper into results/paper/ (Fig. 5 at 200 x 200: 
 	$(PY) -m drillsweep -m +experiment=fig5_half_step model=original,improved
 	$(PY) -m drillsweep.paper
 
-bench: install ## run the benchmarks, write results/bench.json
+# the peer solver of the benchmarks (jitcdde, compiles C with the system's compiler)
+$(BENCH_STAMP): $(STAMP)
+	$(PY) -m pip install --quiet -e '.[dev,bench]'
+	touch $(BENCH_STAMP)
+
+bench: $(BENCH_STAMP) ## run the benchmarks (about 8 min), write results/bench.json
 	$(PY) benchmarks/kernel_floor.py results/bench.json
+	$(PY) benchmarks/peer_jitcdde.py results/bench.json
 	$(PY) benchmarks/sweep_scaling.py results/bench.json
 	$(PY) benchmarks/sweep_growth.py results/bench.json
+	$(PY) benchmarks/headline.py results/bench.json
 
 clean: ## remove the environment and caches
 	rm -rf $(VENV) .pytest_cache

@@ -70,65 +70,74 @@ class BitRockLaw:
         return np.linspace(0.0, drillstring.bit_radius, self.n_rows + 1)
 
     def row_tables(self, drillstring: DrillString) -> np.ndarray:
-        """Per-row constants for the kernel, float64 array of shape (3, K).
+        """Per-row constants for the kernel, float64 array of shape (4, K).
 
         Row 0: torque weight (a_k² − a_{k−1}²)/a²; row 1: weight-on-bit weight
         (a_k − a_{k−1})/a; row 2: chip angle per unit depth, Δα_k / d
-        = 4 / ((a_k + a_{k−1}) tan(ψ/2)) [rad/m]. The weights of each row sum to one,
-        so with S ≡ 1 the rows add up to eq. 2.
+        = 4 / ((a_k + a_{k−1}) tan(ψ/2)) [rad/m]; row 3: its reciprocal [m/rad], so that
+        the kernel multiplies where it would otherwise divide once per row and step.
+        The weights of each row sum to one, so with S ≡ 1 the rows add up to eq. 2.
         """
         radii = self.row_radii(drillstring)
         a = drillstring.bit_radius
-        tables = np.empty((3, self.n_rows))
+        tables = np.empty((4, self.n_rows))
         tables[0] = np.diff(radii**2) / a**2
         tables[1] = np.diff(radii) / a
         half_angle = math.radians(self.crushing_angle) / 2.0
         tables[2] = 4.0 / ((radii[1:] + radii[:-1]) * math.tan(half_angle))
+        tables[3] = 1.0 / tables[2]
         return tables
 
 
-@njit(cache=True, error_model="numpy")
-def sawtooth_mean(progress, advance):
+@njit(cache=True, inline="always", error_model="numpy")
+def sawtooth_mean(progress, advance, inv_advance):
     """Exact mean of frac(x) for x from ``progress`` (in [0, 1)) to ``progress + advance``.
 
-    Uses ∫_0^X frac(x) dx = floor(X)/2 + frac(X)²/2.
+    Uses ∫_0^X frac(x) dx = floor(X)/2 + frac(X)²/2, with frac² − progress² factored so
+    that a small advance inside one chip loses no digits; ``inv_advance`` is 1/advance.
+    An advance below 1e-12 chips returns the value at ``progress``. Branch-free, so that
+    the loop over the rows pipelines.
     """
-    if advance <= 1e-12:
-        return progress
     end = progress + advance
-    whole = math.floor(end)
+    whole = np.floor(end)  # a float: no round trip through an integer
     frac = end - whole
-    return (0.5 * whole + 0.5 * frac * frac - 0.5 * progress * progress) / advance
+    mean = (0.5 * whole + 0.5 * (frac - progress) * (frac + progress)) * inv_advance
+    return mean if advance > 1e-12 else progress
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def cutting_factors(law, rows, progress, turned, depth, peak):
     """Row-averaged sawtooth factors (torque, weight) over a step that turned ``turned`` rad.
 
-    ``progress`` (K,) holds each row's sawtooth phase at the start of the step. For the
-    original law and for S ≡ 1 both factors are one.
+    ``progress`` (K,) holds each row's sawtooth phase at the start of the step; a step
+    that turns backward or is out of contact advances no row. For the original law and
+    for S ≡ 1 both factors are one.
     """
     if law != LAW_SAWTOOTH:
         return 1.0, 1.0
     torque = 0.0
     weight = 0.0
-    forward = turned if turned > 0.0 else 0.0
-    for k in range(rows.shape[1]):
-        if depth > 0.0:
-            advance = forward / (rows[2, k] * depth)
-        else:
-            advance = 0.0
-        s = peak * sawtooth_mean(progress[k], advance)
-        torque += rows[0, k] * s
-        weight += rows[1, k] * s
-    return torque, weight
+    if turned > 0.0 and depth > 0.0:
+        # row k advances by turned / Δα_k = (turned / d) · rows[3, k] chips
+        scale = turned / depth
+        inv_scale = depth / turned
+        for k in range(rows.shape[1]):
+            s = sawtooth_mean(progress[k], scale * rows[3, k], inv_scale * rows[2, k])
+            torque += rows[0, k] * s
+            weight += rows[1, k] * s
+    else:
+        for k in range(rows.shape[1]):
+            torque += rows[0, k] * progress[k]
+            weight += rows[1, k] * progress[k]
+    return peak * torque, peak * weight
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def advance_sawtooth(law, rows, progress, turned, depth):
     """Move each row's phase on by the angle turned forward in an accepted step."""
     if law != LAW_SAWTOOTH or turned <= 0.0 or depth <= 0.0:
         return
+    scale = turned / depth
     for k in range(rows.shape[1]):
-        x = progress[k] + turned / (rows[2, k] * depth)
-        progress[k] = x - math.floor(x)
+        x = progress[k] + scale * rows[3, k]
+        progress[k] = x - np.floor(x)

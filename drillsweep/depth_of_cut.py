@@ -28,7 +28,7 @@ NO_NODE = -(2**62)  # lower_node after backward motion: every node holds what th
 # ---- delay formulation -------------------------------------------------------------
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def history_value(j, positions, velocities, dt, slope, offset):
     """Position and velocity at step ``j``; analytic uniform drilling for j < 0."""
     if j >= 0:
@@ -59,7 +59,7 @@ def _hermite_slope(p0, v0, p1, v1, h, theta):
     )
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def delayed_position(
     target_angle,
     i,
@@ -154,19 +154,20 @@ def init_surface(surface, node_spacing, phi0, omega0, v0):
     return k_end, lower_old
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def surface_at(angle, surface, node_spacing, lower_node, lower_old):
     """Surface depth seen by the blade at ``angle`` (linear between nodes)."""
     m = surface.shape[0]
     x = angle / node_spacing
     k = math.floor(x)
     w = x - k
-    left = lower_old if k == lower_node else surface[k % m]
-    right = surface[(k + 1) % m]
-    return (1.0 - w) * left + w * right
+    idx = k % m  # one integer division; the right neighbour wraps by comparison
+    right_idx = idx + 1 if idx + 1 < m else 0
+    left = lower_old if k == lower_node else surface[idx]
+    return (1.0 - w) * left + w * surface[right_idx]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def cut_surface(a_old, u_old, a_new, u_new, surface, node_spacing, lower_node, lower_old):
     """Lower the surface where the blade passed from (a_old, u_old) to (a_new, u_new).
 
@@ -177,21 +178,20 @@ def cut_surface(a_old, u_old, a_new, u_new, surface, node_spacing, lower_node, l
     k_new = math.floor(a_new / node_spacing)
     if k_new == k_old:
         return lower_node, lower_old
-    span = a_new - a_old
-    if k_new > k_old:  # forward: nodes k_old+1 .. k_new
-        for k in range(k_old + 1, k_new + 1):
-            idx = k % m
-            if k == k_new:
-                lower_old = surface[idx]
-                lower_node = k
-            u = u_old + (u_new - u_old) * (k * node_spacing - a_old) / span
-            if u > surface[idx]:
-                surface[idx] = u
-    else:  # backward: nodes k_new+1 .. k_old, crossed downwards
-        for k in range(k_new + 1, k_old + 1):
-            idx = k % m
-            u = u_old + (u_new - u_old) * (k * node_spacing - a_old) / span
-            if u > surface[idx]:
-                surface[idx] = u
+    slope = (u_new - u_old) / (a_new - a_old)  # dU/dΦ along the step
+    # nodes crossed: k_old+1 .. k_new forward, k_new+1 .. k_old backward; the node index
+    # is wrapped once and then stepped, instead of one integer division per node
+    first = k_old + 1 if k_new > k_old else k_new + 1
+    last = k_new if k_new > k_old else k_old
+    idx = first % m
+    for k in range(first, last + 1):
+        if k == k_new and k_new > k_old:
+            lower_old = surface[idx]
+            lower_node = k
+        u = u_old + slope * (k * node_spacing - a_old)
+        if u > surface[idx]:
+            surface[idx] = u
+        idx = idx + 1 if idx + 1 < m else 0
+    if k_new < k_old:
         lower_node = NO_NODE
     return lower_node, lower_old

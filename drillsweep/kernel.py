@@ -5,6 +5,15 @@ arrays the caller allocated, writes into them and returns a status code; validat
 configuration and I/O live in ``solver.py``. Parameters travel in the float array
 ``par`` and the integer array ``opt``, indexed by the constants below.
 
+The kernel and its helpers are compiled without numba's reference-counted runtime
+(``_nrt=False``, a flag of numba's ``jit`` that is not part of its documented API): the
+kernel allocates nothing, and with the runtime on, every array handed to a helper in
+the step loop costs atomic reference-count updates, which took more than half of the
+step time (``benchmarks/kernel_floor.py`` measures the step against a floor loop
+compiled the same way). The helpers that take arrays are inlined into the loop, and
+divisions by constants are multiplications by reciprocals computed once, because a
+step is one chain of dependent operations.
+
 Integrators (both fixed-step):
 
 * ``linear_acceleration`` (the paper's method; Newmark β = 1/6, γ = 1/2, second order):
@@ -44,7 +53,8 @@ P_MASS, P_INERTIA, P_CA, P_CT, P_KA, P_KT = 0, 1, 2, 3, 4, 5
 P_W0, P_WF, P_TF, P_KW, P_KTC = 6, 7, 8, 9, 10
 P_V0, P_OMEGA0, P_PHI0, P_BLADES, P_DT, P_KICK = 11, 12, 13, 14, 15, 16
 P_SAW_PEAK, P_NODE_SPACING, P_EARLY_TOL, P_ITER_TOL, P_AXIAL_KICK = 17, 18, 19, 20, 21
-N_PAR = 22
+P_INV_MASS, P_INV_INERTIA = 22, 23  # 1/M, 1/I
+N_PAR = 24
 
 # ---- integer options -------------------------------------------------------------------
 O_STEPS, O_LAW, O_INTEGRATOR, O_DEPTH, O_WINDOW, O_EARLY, O_MAX_ITER, O_CHECK = range(8)
@@ -125,28 +135,36 @@ def _branches(d, v, w, stick, rest):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _accelerations(par, t, u, v, phi, w, d, f_torque, f_weight, stick, rest, branches):
-    """Accelerations (Ü, Φ̈) from eqs. 7-8 with the given contact modes and branches."""
+    """Accelerations (Ü, Φ̈) from eqs. 7-8 with the given contact modes and branches.
+
+    Divides by the inertias through their reciprocals, stored in ``par``: a step is one
+    long chain of dependent operations, and a division's latency is several
+    multiplications'.
+    """
     cut_t, fric_t, cut_w, fric_w = branches
     a_phi = 0.0
     if not stick:
         torque = -par[P_CT] * w - par[P_KT] * (phi - par[P_OMEGA0] * t)
         torque -= cut_t * par[P_KTC] * d * f_torque + fric_t * par[P_TF]
-        a_phi = torque / par[P_INERTIA]
+        a_phi = torque * par[P_INV_INERTIA]
     a_u = 0.0
     if not rest:
         force = par[P_W0] - par[P_CA] * v - par[P_KA] * (u - par[P_V0] * t)
         force -= cut_w * par[P_KW] * d * f_weight + fric_w * par[P_WF]
-        a_u = force / par[P_MASS]
+        a_u = force * par[P_INV_MASS]
     return a_u, a_phi
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _depth(ctx, i, t1, u1, v1, phi1, w1, h, j_start, lower_node, lower_old):
+def _depth(
+    opt, par, pos, vel, ang, spd, surface, i, t1, u1, v1, phi1, w1, h, j_start, lower_node,
+    lower_old,
+):  # fmt: skip
     """Depth of cut d (total per revolution) at a candidate state, the lag index and t_n.
 
-    ``ctx`` is the tuple (opt, par, pos, vel, ang, spd, surface) of the run's arrays.
+    The run's arrays are passed one by one: a tuple of them, unpacked in each of the
+    inlined copies, measured 5-30 % slower steps.
     """
-    opt, par, pos, vel, ang, spd, surface = ctx
     n = par[P_BLADES]
     if opt[O_DEPTH] == DEPTH_SURFACE:
         s = surface_at(phi1, surface, par[P_NODE_SPACING], lower_node, lower_old)
@@ -178,7 +196,7 @@ def _depth(ctx, i, t1, u1, v1, phi1, w1, h, j_start, lower_node, lower_old):
     return n * (u1 - u_back), j, lag
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _rk4_stage(ctx, args, t, u, v, phi, w, h):
     """Derivatives (U̇, Ü, Φ̇, Φ̈) at one RK4 stage, a time ``h`` after step i."""
     par = ctx[1]
@@ -188,7 +206,11 @@ def _rk4_stage(ctx, args, t, u, v, phi, w, h):
     if h == 0.0:
         d = d_start
     else:
-        d, _, _ = _depth(ctx, i, t, u, v, phi, w, h, j_lag, lower_node, lower_old)
+        opt, par, pos, vel, ang, spd, surface = ctx
+        d, _, _ = _depth(
+            opt, par, pos, vel, ang, spd, surface, i, t, u, v, phi, w, h, j_lag, lower_node,
+            lower_old,
+        )  # fmt: skip
     f_t, f_w = cutting_factors(law, rows, progress, phi - phi_start, d_start, peak)
     branches = _branches(d, v, w, stick, rest)
     a_u, a_phi = _accelerations(par, t, u, v, phi, w, d, f_t, f_w, stick, rest, branches)
@@ -215,7 +237,7 @@ def _static_balance(par, t, u, phi, d, f_torque, f_weight, stick, v):
     return drive, cap_fwd, cap_bwd, axial
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface, metrics):
     """Integrate from the kicked uniform-drilling history; write histories and metrics.
 
@@ -227,6 +249,10 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
     dt = par[P_DT]
     n_steps = opt[O_STEPS]
     law = opt[O_LAW]
+    implicit = opt[O_INTEGRATOR] == LINEAR_ACCELERATION
+    tracks_surface = opt[O_DEPTH] == DEPTH_SURFACE
+    max_iterations = opt[O_MAX_ITER]
+    early_stop = opt[O_EARLY] != 0
     omega0 = par[P_OMEGA0]
     v0 = par[P_V0]
     n = par[P_BLADES]
@@ -235,9 +261,21 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
     tol = par[P_ITER_TOL]
     half_dt_ca = 0.5 * dt * par[P_CA] / par[P_MASS]
     sixth_dt2 = dt * dt / 6.0
-    jacobian_phi = (
+    # reciprocals of the quasi-Newton derivatives (axial: without and with the cutting
+    # stiffness) and of the scales of the convergence test and the early-stop deviation
+    inv_jacobian_phi = 1.0 / (
         1.0 + 0.5 * dt * par[P_CT] / par[P_INERTIA] + sixth_dt2 * par[P_KT] / par[P_INERTIA]
     )
+    inv_jacobian_u_free = 1.0 / (1.0 + half_dt_ca + sixth_dt2 * par[P_KA] / par[P_MASS])
+    inv_jacobian_u_cut = 1.0 / (
+        1.0 + half_dt_ca + sixth_dt2 * (par[P_KA] + n * par[P_KW]) / par[P_MASS]
+    )
+    converged_u = QN_CONTRACTION * dt / (v0 * tol)
+    converged_phi = QN_CONTRACTION * dt / (omega0 * tol)
+    inv_omega0 = 1.0 / omega0
+    inv_d0 = 1.0 / d0
+    cut_scale_phi = par[P_KTC] * par[P_INV_INERTIA]
+    cut_scale_u = par[P_KW] * par[P_INV_MASS]
     u_range = 100.0 * par[P_W0] / par[P_KA] + 1000.0 * d0  # valid |U - V0 t| [m]
     lower_node, lower_old = init_surface(surface, par[P_NODE_SPACING], par[P_PHI0], omega0, v0)
     for k in range(progress.shape[0]):
@@ -253,8 +291,9 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
     ctx = (opt, par, pos, vel, ang, spd, surface)
     j_lag = -int(round(2.0 * math.pi / (n * omega0 * dt)))
     d_now, j_lag, lag = _depth(
-        ctx, 0, 0.0, pos[0], vel[0], ang[0], spd[0], dt, j_lag, lower_node, lower_old
-    )
+        opt, par, pos, vel, ang, spd, surface, 0, 0.0, pos[0], vel[0], ang[0], spd[0], dt,
+        j_lag, lower_node, lower_old,
+    )  # fmt: skip
     dep[0] = d_now
     flags[0] = 0
     f_t, f_w = cutting_factors(law, rows, progress, 0.0, d_now, peak)
@@ -266,6 +305,7 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
     status = OK
     n_end = n_steps
     check = opt[O_CHECK]
+    to_check = check  # steps to the next early-stop test
     previous_block = 1e300
     block_max = 0.0
     events = 0
@@ -273,8 +313,8 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
     evaluations = 0
     decaying_blocks = 0
     window = opt[O_WINDOW]
-    cut_phi = branches[0] * par[P_KTC] / par[P_INERTIA]
-    cut_u = branches[2] * par[P_KW] / par[P_MASS]
+    cut_phi = branches[0] * cut_scale_phi
+    cut_u = branches[2] * cut_scale_u
     s_u, s_phi = a_u + cut_u * d_now * f_w, a_phi + cut_phi * d_now * f_t
     s_u_prev, s_phi_prev, s_u_prev2, s_phi_prev2 = s_u, s_phi, s_u, s_phi
     smooth_predictor = False
@@ -282,7 +322,7 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
     for i in range(n_steps):
         t1 = (i + 1) * dt
         u0_, v0_, p0_, w0_ = pos[i], vel[i], ang[i], spd[i]
-        if opt[O_INTEGRATOR] == LINEAR_ACCELERATION:
+        if implicit:
             # predictor. The accelerations are split into the cutting term c d f, where
             # f is the step-averaged sawtooth (noisy from step to step), and the rest:
             # the rest and d are extrapolated from the last three steps (unless a mode
@@ -300,14 +340,15 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
                 f_t, f_w = cutting_factors(law, rows, progress, p_pred - p0_, dep[i], peak)
                 ap1 = sp1 - cut_phi * d_pred * f_t
             au1 = su1 - cut_u * d_pred * f_w
-            for iteration in range(opt[O_MAX_ITER]):
+            for iteration in range(max_iterations):
                 u1 = u0_ + dt * v0_ + dt * dt * (a_u / 3.0 + au1 / 6.0)
                 v1 = v0_ + dt * 0.5 * (a_u + au1)
                 p1 = p0_ + dt * w0_ + dt * dt * (a_phi / 3.0 + ap1 / 6.0)
                 w1 = w0_ + dt * 0.5 * (a_phi + ap1)
                 d1, j_new, lag = _depth(
-                    ctx, i, t1, u1, v1, p1, w1, dt, j_lag, lower_node, lower_old
-                )
+                    opt, par, pos, vel, ang, spd, surface, i, t1, u1, v1, p1, w1, dt, j_lag,
+                    lower_node, lower_old,
+                )  # fmt: skip
                 if iteration == 0:
                     branches = _branches(d1, v1, w1, stick, rest)
                 au_new, ap_new = _accelerations(
@@ -316,12 +357,9 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
                 evaluations += 1
                 # quasi-Newton update: the residual divided by the derivative of the
                 # linear (damping, stiffness, cutting-stiffness) part with respect to a₁
-                step_u = (au_new - au1) / (
-                    1.0
-                    + half_dt_ca
-                    + sixth_dt2 * (par[P_KA] + branches[2] * n * par[P_KW]) / par[P_MASS]
-                )
-                step_phi = (ap_new - ap1) / jacobian_phi
+                inv_jacobian_u = inv_jacobian_u_cut if branches[2] > 0.0 else inv_jacobian_u_free
+                step_u = (au_new - au1) * inv_jacobian_u
+                step_phi = (ap_new - ap1) * inv_jacobian_phi
                 au1 += step_u
                 ap1 += step_phi
                 # the error left after the update is the step times the contraction of
@@ -329,7 +367,7 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
                 # leaves out, through the delayed look-up, are that much weaker); once
                 # it is below the tolerance on the end velocities (relative to V0 and
                 # Ω0), the state is rebuilt from the updated accelerations and accepted
-                if QN_CONTRACTION * max(abs(step_u) * dt / v0, abs(step_phi) * dt / omega0) < tol:
+                if max(abs(step_u) * converged_u, abs(step_phi) * converged_phi) < 1.0:
                     u1 = u0_ + dt * v0_ + dt * dt * (a_u / 3.0 + au1 / 6.0)
                     v1 = v0_ + dt * 0.5 * (a_u + au1)
                     p1 = p0_ + dt * w0_ + dt * dt * (a_phi / 3.0 + ap1 / 6.0)
@@ -368,7 +406,10 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
                 p1, w1 = p0_, 0.0
             if rest:
                 u1, v1 = u0_, 0.0
-            d1, j_new, lag = _depth(ctx, i, t1, u1, v1, p1, w1, dt, j_lag, lower_node, lower_old)
+            d1, j_new, lag = _depth(
+                opt, par, pos, vel, ang, spd, surface, i, t1, u1, v1, p1, w1, dt, j_lag,
+                lower_node, lower_old,
+            )  # fmt: skip
             f_t, f_w = cutting_factors(law, rows, progress, p1 - p0_, dep[i], peak)
         changed = False
 
@@ -411,11 +452,12 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
                 v1 = 0.0
                 rest = True
                 changed = True
-        if changed or opt[O_INTEGRATOR] != LINEAR_ACCELERATION:
+        if changed or not implicit:
             if changed:
                 d1, j_new, lag = _depth(
-                    ctx, i, t1, u1, v1, p1, w1, dt, j_lag, lower_node, lower_old
-                )
+                    opt, par, pos, vel, ang, spd, surface, i, t1, u1, v1, p1, w1, dt, j_lag,
+                    lower_node, lower_old,
+                )  # fmt: skip
                 f_t, f_w = cutting_factors(law, rows, progress, p1 - p0_, dep[i], peak)
             branches = _branches(d1, v1, w1, stick, rest)
             a_u, a_phi = _accelerations(
@@ -423,21 +465,16 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
             )
         else:
             a_u, a_phi = au1, ap1
-        cut_phi = branches[0] * par[P_KTC] / par[P_INERTIA]
-        cut_u = branches[2] * par[P_KW] / par[P_MASS]
+        cut_phi = branches[0] * cut_scale_phi
+        cut_u = branches[2] * cut_scale_u
         s_u_prev2, s_phi_prev2, s_u_prev, s_phi_prev = s_u_prev, s_phi_prev, s_u, s_phi
         s_u, s_phi = a_u + cut_u * d1 * f_w, a_phi + cut_phi * d1 * f_t
         history_steps = 0 if changed else history_steps + 1
         smooth_predictor = history_steps >= 3
 
-        # ---- validity of the state
-        if not (
-            math.isfinite(u1)
-            and math.isfinite(v1)
-            and math.isfinite(p1)
-            and math.isfinite(w1)
-            and math.isfinite(d1)
-        ):
+        # ---- validity of the state (the sum is finite only if every term is, or
+        # overflows, far outside the range checked next)
+        if not math.isfinite(u1 + v1 + p1 + w1 + d1):
             status = NONFINITE
         elif abs(w1) > 1000.0 * omega0 or abs(u1 - v0 * t1) > u_range:
             status = OUT_OF_RANGE
@@ -459,7 +496,7 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
         flags[i + 1] = flag
         if flag & (F_STICK | F_LOOSE) and not flags[i] & (F_STICK | F_LOOSE):
             events += 1
-        if opt[O_DEPTH] == DEPTH_SURFACE:
+        if tracks_surface:
             lower_node, lower_old = cut_surface(
                 p0_, u0_, p1, u1, surface, par[P_NODE_SPACING], lower_node, lower_old
             )
@@ -470,13 +507,15 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
         advance_sawtooth(law, rows, progress, p1 - p0_, dep[i])
 
         # ---- early stop: the perturbation has died out in both motions
-        deviation = max(abs(w1 - omega0) / omega0, abs(d1 - d0) / d0)
+        deviation = max(abs(w1 - omega0) * inv_omega0, abs(d1 - d0) * inv_d0)
         if deviation > block_max:
             block_max = deviation
-        if check > 0 and (i + 1) % check == 0:
+        to_check -= 1
+        if to_check == 0:
+            to_check = check
             decaying_blocks = decaying_blocks + 1 if block_max < previous_block else 0
             if (
-                opt[O_EARLY] != 0
+                early_stop
                 and events == 0
                 and decaying_blocks >= EARLY_STOP_BLOCKS
                 and block_max < par[P_EARLY_TOL]
@@ -498,7 +537,7 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
     return status
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _window_statistics(par, window, n_end, pos, vel, spd, dep, flags, d0, metrics):
     """Extremes, means, time fractions and event counts over the last ``window`` steps."""
     start = max(0, n_end - window)

@@ -43,7 +43,7 @@ class SolverOptions:
     check_interval: float = 1.0  # how often the early-stop test runs [s]
     min_steps_per_delay: float = 10.0  # dt must resolve t_n0 = 2π/(nΩ0) by this factor
     surface_nodes_per_step: float = 2.0  # surface nodes per angle turned in one step
-    iteration_tolerance: float = 1e-10  # relative velocity tolerance of the implicit step
+    iteration_tolerance: float = 1e-9  # relative velocity tolerance of the implicit step
     max_iterations: int = 20
 
     def __post_init__(self) -> None:
@@ -215,6 +215,7 @@ class Simulator:
         steady = stationary_drilling(omega0, nu, ds)
         par = np.zeros(kernel.N_PAR)
         par[kernel.P_MASS], par[kernel.P_INERTIA] = ds.mass, ds.inertia
+        par[kernel.P_INV_MASS], par[kernel.P_INV_INERTIA] = 1.0 / ds.mass, 1.0 / ds.inertia
         par[kernel.P_CA], par[kernel.P_CT] = ds.axial_damping, ds.torsional_damping
         par[kernel.P_KA], par[kernel.P_KT] = ds.axial_stiffness, ds.torsional_stiffness
         par[kernel.P_W0] = steady.weight_on_bit

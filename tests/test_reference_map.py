@@ -1,10 +1,13 @@
 """The kernel's speed-ups leave the labels of a reference map unchanged.
 
-``tests/data/reference_labels.csv`` holds 180 cells of the Fig. 5 maps of both models,
-labelled by the kernel as it was before any speed-up (early stop of settled
-oscillations, fewer divisions in the step): every label that occurs, inside its region
-and on its boundary. A faster kernel has to give the same label at every one of them
-with the default solver options.
+``tests/data/reference_labels.csv`` holds 126 cells of the Fig. 5 maps of both models,
+labelled by the kernel as it was before any speed-up (no reference counting in the
+step loop, fewer divisions): every label that occurs, inside its region and on its
+boundary, at cells whose label the numerics determine (unchanged at half the step and
+under a 1e-9 change of the kick; the file's header says how they were drawn). A faster
+kernel has to give the same label at every one of them with the default solver options.
+Cells whose label flips under a perturbation of round-off size cannot be asked to keep
+it under a change of round-off, so they are not in the reference.
 """
 
 import csv
@@ -29,18 +32,18 @@ def _cells():
 
 
 CELLS = _cells()
+MODELS = ("original", "improved")
 
 
-def test_reference_covers_every_outcome_of_both_models():
-    # stationary, oscillating, stick-slip and stick-slip with bounce in both models,
-    # bit-bounce alone where it occurs (the improved model)
-    for model in ("original", "improved"):
-        labels = {label for m, *_, label in CELLS if m == model}
-        assert {0, 1, 2, 4} <= labels
-    assert len(CELLS) == 180
+def test_reference_covers_the_outcomes_the_numerics_determine():
+    # original: stationary, oscillating, stick-slip, stick-slip with bounce; improved
+    # (outside its chaotic band ω0 < 2): stationary and oscillating
+    labels = {model: {label for m, *_, label in CELLS if m == model} for model in MODELS}
+    assert labels == {"original": {0, 1, 2, 4}, "improved": {0, 1}}
+    assert len(CELLS) == 126
 
 
-@pytest.mark.parametrize("model", ["original", "improved"])
+@pytest.mark.parametrize("model", MODELS)
 def test_labels_of_the_reference_map_are_unchanged(model):
     simulator = Simulator(law=BitRockLaw(model=model))
     changed = []

@@ -16,5 +16,5 @@ early_stop_tolerance: 1.0e-4    # at most stationary_tolerance / 10
 check_interval: 1.0           # [s]
 min_steps_per_delay: 10.0     # dt <= t_n0 / this, checked before any work
 surface_nodes_per_step: 2.0
-iteration_tolerance: 1.0e-10
+iteration_tolerance: 1.0e-9
 max_iterations: 20

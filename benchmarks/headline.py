@@ -1,0 +1,112 @@
+"""Headline: wall time of the Fig. 5 maps of both models, 200 × 200, at the converged step.
+
+Runs the command a user types, ``python -m drillsweep -m +experiment=fig5
+model=original,improved``, in a subprocess with its maps and tiles in a temporary
+directory, and times it from start to exit (interpreter start, configuration, worker
+start-up, numba cache loading and writing the NetCDF maps included). The step is the
+default dt = 1 ms, the one whose maps change in 0.4 % (original) and 1.3 % (improved) of
+the cells at dt/2 (``make paper``, results/paper/numbers.json). The maps are then
+compared cell by cell with the committed ones in results/paper/, which ``make paper``
+computed with the same code: the headline is only a headline if it is the same map.
+The machines are virtual: the share of CPU time the host took for other guests during
+the run ("steal", from /proc/stat) is recorded beside the wall time, since a wall time
+is only comparable between runs with similar steal.
+"""
+
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+from report import write_section
+
+ROOT = Path(__file__).resolve().parent.parent
+MODELS = ("original", "improved")
+TARGET_S = 300.0
+
+
+def _cpu_times() -> np.ndarray | None:
+    """Aggregate CPU times from /proc/stat (user .. steal), or None where there is none."""
+    try:
+        fields = Path("/proc/stat").read_text().split("\n", 1)[0].split()
+    except OSError:
+        return None
+    return np.array([float(x) for x in fields[1:9]])
+
+
+def _steal_share(before, after) -> float | None:
+    if before is None or after is None:
+        return None
+    spent = after - before
+    return float(spent[7] / spent.sum()) if spent.sum() > 0 else None
+
+
+def run() -> dict:
+    with tempfile.TemporaryDirectory() as tmp:
+        command = [
+            sys.executable,
+            "-m",
+            "drillsweep",
+            "-m",
+            "+experiment=fig5",
+            "model=" + ",".join(MODELS),
+            f"output.path={tmp}/fig5_${{model.name}}.nc",
+            f"output.run_dir={tmp}/runs",
+            "parallel.progress=false",
+            f"hydra.sweep.dir={tmp}/hydra",
+        ]
+        cpu_before = _cpu_times()
+        start = time.perf_counter()
+        subprocess.run(command, cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
+        wall = time.perf_counter() - start
+        steal = _steal_share(cpu_before, _cpu_times())
+        results = {
+            "command": "python -m drillsweep -m +experiment=fig5 model=original,improved",
+            "grid_points_per_model": None,
+            "dt_s": None,
+            "wall_seconds": wall,
+            "target_seconds": TARGET_S,
+            "cpu_steal_share": steal,
+            "models": {},
+        }
+        for model in MODELS:
+            with xr.open_dataset(f"{tmp}/fig5_{model}.nc") as new:
+                results["grid_points_per_model"] = int(new.label.size)
+                results["dt_s"] = float(new.attrs["solver_dt"])
+                entry = {"mean_steps_per_point": float(new.steps.mean())}
+                committed = ROOT / "results" / "paper" / f"fig5_{model}.nc"
+                if committed.exists():
+                    with xr.open_dataset(committed) as old:
+                        entry["cells_differing_from_committed_map"] = int(
+                            np.sum(old.label.values != new.label.values)
+                        )
+                results["models"][model] = entry
+    points = results["grid_points_per_model"] * len(MODELS)
+    results["points_per_second"] = points / wall
+    return results
+
+
+def main() -> None:
+    results = run()
+    print(
+        f"Fig. 5, both models, {results['grid_points_per_model']} points each at "
+        f"dt = {results['dt_s'] * 1e3:g} ms: {results['wall_seconds']:.0f} s wall "
+        f"({results['points_per_second']:.0f} points/s; target < {TARGET_S:.0f} s)"
+    )
+    if results["cpu_steal_share"] is not None:
+        print(f"  CPU steal by the host during the run: {results['cpu_steal_share']:.0%}")
+    for model, entry in results["models"].items():
+        differing = entry.get("cells_differing_from_committed_map", "n/a")
+        print(
+            f"  {model}: {entry['mean_steps_per_point']:.0f} steps per point, "
+            f"{differing} cells differ from results/paper/fig5_{model}.nc"
+        )
+    if len(sys.argv) > 1:
+        write_section(sys.argv[1], "headline", results)
+
+
+if __name__ == "__main__":
+    main()
