@@ -7,8 +7,8 @@ costly unstable ones, and both workers stay busy to the end. Each tile is one jo
 task; its results are saved atomically in the run's directory as soon as it returns,
 and a rerun of the same configuration computes only the points no saved tile holds.
 The run directory is named by a fingerprint of everything that determines the results
-(drill string, bit-rock law, solver, grid), so tiles of different configurations never
-mix. ``parallel.backend = dask`` sends the same tasks through joblib's Dask backend.
+(drill string, bit-rock law, solver, grid, and the source of the numerics), so tiles of
+different configurations or kernel versions never mix. ``parallel.backend = dask`` sends the same tasks through joblib's Dask backend.
 """
 
 import contextlib
@@ -40,6 +40,17 @@ from .storage import load_tiles, save_tile
 from .validation import ParameterError, check_choice, check_integer, check_real
 
 BACKENDS = ("loky", "dask")
+# the sources of the numerics: a change in any of them gives new run directories, so
+# that tiles computed by an older kernel are never resumed into a map of a newer one
+NUMERICS_SOURCES = ("kernel.py", "depth_of_cut.py", "bitrock.py", "solver.py", "stationary.py")
+
+
+def numerics_digest() -> str:
+    """SHA-256 of the numerics' source files."""
+    digest = hashlib.sha256()
+    for name in NUMERICS_SOURCES:
+        digest.update((Path(__file__).parent / name).read_bytes())
+    return digest.hexdigest()
 
 
 @dataclass(frozen=True)
@@ -59,6 +70,7 @@ class Physics:
             "omega0": [float(x).hex() for x in omega0],
             "nu": [float(x).hex() for x in nu],
             "kernel_metrics": kernel.N_METRICS,
+            "numerics": numerics_digest(),
         }
         text = json.dumps(payload, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()
