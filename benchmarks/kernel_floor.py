@@ -7,8 +7,11 @@ acceleration is a tiny multiple of the depth-of-cut change, so that, as in the k
 each step's look-up waits for the previous step's result: a delay equation is a chain
 of dependent steps, and a loop whose look-ups did not feed back would let the processor
 overlap them, which no solver of the equation can do. That independent loop is timed
-too and reported as ``floor_independent_ns_per_step``. The ratio kernel / floor is what
-the benchmark reports; absolute times vary with the machine.
+too and reported as ``floor_independent_ns_per_step``. The improved law's state is
+larger, by one sawtooth phase per cutter row; a second floor also moves those phases on
+by the angle turned each step (``floor_with_row_phases_ns_per_step``), and the improved
+law is reported against both. The ratio kernel / floor is what the benchmark reports;
+absolute times vary with the machine.
 """
 
 import sys
@@ -22,10 +25,11 @@ from drillsweep.depth_of_cut import delayed_position
 from drillsweep.solver import Simulator, SolverOptions
 
 POINT = (7.336, 0.6416)  # Table 2, parameter 1 (stable)
+NO_ROWS = np.empty(0)  # the original law: no row phases
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)  # compiled as the kernel is
-def _floor(n_steps, dt, omega0, v0, phi0, feedback, pos, vel, ang, spd, dep):
+def _floor(n_steps, dt, omega0, v0, phi0, feedback, chips, phases, pos, vel, ang, spd, dep):
     pos[0], vel[0], ang[0], spd[0] = 0.0, v0, phi0, omega0
     j = -int(round(2.0 * np.pi / (4 * omega0 * dt)))
     acc_u, acc_phi = 1e-6, 0.0
@@ -38,10 +42,18 @@ def _floor(n_steps, dt, omega0, v0, phi0, feedback, pos, vel, ang, spd, dep):
         back, j, _ = delayed_position(
             p1 - 0.5 * np.pi, i, p1, w1, u1, v1, dt, j, ang, spd, pos, vel, dt, omega0, phi0, v0
         )
+        # the improved law's extra state: one sawtooth phase per cutter row, moved on by
+        # the angle turned (none for the original law)
+        turned = p1 - ang[i]
+        phase_sum = 0.0
+        for k in range(chips.shape[0]):
+            x = phases[k] + turned * chips[k]
+            phases[k] = x - np.floor(x)
+            phase_sum += phases[k]
         pos[i + 1], vel[i + 1], ang[i + 1], spd[i + 1] = u1, v1, p1, w1
         dep[i + 1] = 4.0 * (u1 - back)
         if feedback:
-            acc_phi = 1e-9 * (dep[i + 1] - d_start)
+            acc_phi = 1e-9 * (dep[i + 1] - d_start) + 1e-12 * phase_sum
     return dep[n_steps]
 
 
@@ -52,7 +64,11 @@ def run(repeats: int = 5, duration: float = 60.0) -> dict:
     sim = Simulator(options=options)
     steady = sim._pack(*POINT)[3]
 
-    def floor(feedback=True):
+    # chips per radian of each cutter row at the stationary depth of cut, 1/Δα_k
+    improved = BitRockLaw(model="improved")
+    row_chips = improved.row_tables(sim.drillstring)[3] / steady.depth_of_cut
+
+    def floor(feedback=True, chips=NO_ROWS):
         _floor(
             steps,
             options.dt,
@@ -60,6 +76,8 @@ def run(repeats: int = 5, duration: float = 60.0) -> dict:
             steady.feed_velocity,
             steady.twist_offset,
             feedback,
+            chips,
+            np.zeros(chips.shape[0]),
             *buffers,
         )
 
@@ -69,6 +87,9 @@ def run(repeats: int = 5, duration: float = 60.0) -> dict:
     results["floor_ns_per_step"] = floor_ns
     independent = best_of(lambda: floor(feedback=False), repeats) / steps * 1e9
     results["floor_independent_ns_per_step"] = independent
+    rows_ns = best_of(lambda: floor(chips=row_chips), repeats) / steps * 1e9
+    results["floor_with_row_phases_ns_per_step"] = rows_ns
+    results["cutter_rows"] = improved.n_rows
     for model in ("original", "improved"):
         for depth in ("delay", "surface"):
             opts = SolverOptions(
@@ -77,9 +98,11 @@ def run(repeats: int = 5, duration: float = 60.0) -> dict:
             simulator = Simulator(law=BitRockLaw(model=model), options=opts)
             simulator.run(*POINT)  # compile and warm
             ns = best_of(lambda s=simulator: s.run(*POINT), repeats) / steps * 1e9
+            same_state = rows_ns if model == "improved" else floor_ns
             results["cases"][f"{model}/{depth}"] = {
                 "ns_per_step": ns,
                 "ratio_to_floor": ns / floor_ns,
+                "ratio_to_floor_of_the_same_state": ns / same_state,
             }
     return results
 
@@ -90,9 +113,16 @@ def main() -> None:
         f"floor: {results['floor_ns_per_step']:.0f} ns/step, without feedback "
         f"{results['floor_independent_ns_per_step']:.0f} ns/step ({results['steps']} steps)"
     )
-    print(f"{'law/formulation':24s} {'ns/step':>9s} {'× floor':>8s}")
+    print(
+        f"floor with the improved law's {results['cutter_rows']} row phases: "
+        f"{results['floor_with_row_phases_ns_per_step']:.0f} ns/step"
+    )
+    print(f"{'law/formulation':24s} {'ns/step':>9s} {'× floor':>8s} {'× same-state floor':>19s}")
     for name, case in results["cases"].items():
-        print(f"{name:24s} {case['ns_per_step']:9.0f} {case['ratio_to_floor']:8.2f}")
+        print(
+            f"{name:24s} {case['ns_per_step']:9.0f} {case['ratio_to_floor']:8.2f} "
+            f"{case['ratio_to_floor_of_the_same_state']:19.2f}"
+        )
     if len(sys.argv) > 1:
         write_section(sys.argv[1], "kernel", results, fresh=True)
 
