@@ -57,7 +57,7 @@ def _floor(n_steps, dt, omega0, v0, phi0, feedback, chips, phases, pos, vel, ang
     return dep[n_steps]
 
 
-def run(repeats: int = 5, duration: float = 60.0) -> dict:
+def run(repeats: int = 7, duration: float = 60.0) -> dict:
     options = SolverOptions(duration=duration, window=10.0, early_stop=False)
     steps = options.n_steps
     buffers = [np.empty(steps + 1) for _ in range(5)]
@@ -81,29 +81,50 @@ def run(repeats: int = 5, duration: float = 60.0) -> dict:
             *buffers,
         )
 
-    floor()  # compile
-    results = {"steps": steps, "dt_s": options.dt, "point": POINT, "cases": {}}
-    floor_ns = best_of(floor, repeats) / steps * 1e9
-    results["floor_ns_per_step"] = floor_ns
-    independent = best_of(lambda: floor(feedback=False), repeats) / steps * 1e9
-    results["floor_independent_ns_per_step"] = independent
-    rows_ns = best_of(lambda: floor(chips=row_chips), repeats) / steps * 1e9
-    results["floor_with_row_phases_ns_per_step"] = rows_ns
-    results["cutter_rows"] = improved.n_rows
+    timed = {
+        "floor": floor,
+        "floor_independent": lambda: floor(feedback=False),
+        "floor_with_row_phases": lambda: floor(chips=row_chips),
+    }
     for model in ("original", "improved"):
         for depth in ("delay", "surface"):
             opts = SolverOptions(
                 duration=duration, window=10.0, early_stop=False, depth_of_cut=depth
             )
             simulator = Simulator(law=BitRockLaw(model=model), options=opts)
-            simulator.run(*POINT)  # compile and warm
-            ns = best_of(lambda s=simulator: s.run(*POINT), repeats) / steps * 1e9
-            same_state = rows_ns if model == "improved" else floor_ns
-            results["cases"][f"{model}/{depth}"] = {
-                "ns_per_step": ns,
-                "ratio_to_floor": ns / floor_ns,
-                "ratio_to_floor_of_the_same_state": ns / same_state,
-            }
+            timed[f"{model}/{depth}"] = lambda s=simulator: s.run(*POINT)
+    for function in timed.values():
+        function()  # compile and warm
+    # rounds in which every loop runs once, one after the other, so that each ratio
+    # compares runs taken seconds apart; best of the rounds, and the median of the
+    # per-round ratios as a measure of how much the machine moved them
+    seconds = {name: [] for name in timed}
+    for _ in range(repeats):
+        for name, function in timed.items():
+            seconds[name].append(best_of(function, 1))
+    ns = {name: min(values) / steps * 1e9 for name, values in seconds.items()}
+    results = {
+        "steps": steps,
+        "dt_s": options.dt,
+        "point": POINT,
+        "rounds": repeats,
+        "floor_ns_per_step": ns["floor"],
+        "floor_independent_ns_per_step": ns["floor_independent"],
+        "floor_with_row_phases_ns_per_step": ns["floor_with_row_phases"],
+        "cutter_rows": improved.n_rows,
+        "cases": {},
+    }
+    for name in timed:
+        if name.startswith("floor"):
+            continue
+        same_state = "floor_with_row_phases" if name.startswith("improved") else "floor"
+        per_round = np.array(seconds[name]) / np.array(seconds["floor"])
+        results["cases"][name] = {
+            "ns_per_step": ns[name],
+            "ratio_to_floor": ns[name] / ns["floor"],
+            "ratio_to_floor_median_of_rounds": float(np.median(per_round)),
+            "ratio_to_floor_of_the_same_state": ns[name] / ns[same_state],
+        }
     return results
 
 
@@ -117,10 +138,12 @@ def main() -> None:
         f"floor with the improved law's {results['cutter_rows']} row phases: "
         f"{results['floor_with_row_phases_ns_per_step']:.0f} ns/step"
     )
-    print(f"{'law/formulation':24s} {'ns/step':>9s} {'× floor':>8s} {'× same-state floor':>19s}")
+    header = f"{'law/formulation':18s} {'ns/step':>8s} {'× floor':>8s} {'median':>7s}"
+    print(header + f" {'× same-state floor':>19s}")
     for name, case in results["cases"].items():
         print(
-            f"{name:24s} {case['ns_per_step']:9.0f} {case['ratio_to_floor']:8.2f} "
+            f"{name:18s} {case['ns_per_step']:8.0f} {case['ratio_to_floor']:8.2f} "
+            f"{case['ratio_to_floor_median_of_rounds']:7.2f} "
             f"{case['ratio_to_floor_of_the_same_state']:19.2f}"
         )
     if len(sys.argv) > 1:

@@ -21,6 +21,7 @@ All functions are numba ``njit``: they take scalars and arrays only.
 
 import math
 
+import numpy as np
 from numba import njit
 
 NO_NODE = -(2**62)  # lower_node after backward motion: every node holds what the blade sees
@@ -155,13 +156,28 @@ def init_surface(surface, node_spacing, phi0, omega0, v0):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def _wrap(k, m):
+    """k modulo m for an integer-valued float k, as an integer index in [0, m).
+
+    Exact (k is far below 2⁵³): floating-point division and rounding, corrected by one
+    comparison, in place of a 64-bit integer division, which is slower by a multiple.
+    """
+    index = int(k - m * np.floor(k / m))
+    if index >= m:
+        index -= m
+    elif index < 0:
+        index += m
+    return index
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def surface_at(angle, surface, node_spacing, lower_node, lower_old):
     """Surface depth seen by the blade at ``angle`` (linear between nodes)."""
     m = surface.shape[0]
     x = angle / node_spacing
-    k = math.floor(x)
+    k = np.floor(x)
     w = x - k
-    idx = k % m  # one integer division; the right neighbour wraps by comparison
+    idx = _wrap(k, m)
     right_idx = idx + 1 if idx + 1 < m else 0
     left = lower_old if k == lower_node else surface[idx]
     return (1.0 - w) * left + w * surface[right_idx]
@@ -183,7 +199,7 @@ def cut_surface(a_old, u_old, a_new, u_new, surface, node_spacing, lower_node, l
     # is wrapped once and then stepped, instead of one integer division per node
     first = k_old + 1 if k_new > k_old else k_new + 1
     last = k_new if k_new > k_old else k_old
-    idx = first % m
+    idx = _wrap(float(first), m)
     for k in range(first, last + 1):
         if k == k_new and k_new > k_old:
             lower_old = surface[idx]

@@ -8,7 +8,8 @@ task; its results are saved atomically in the run's directory as soon as it retu
 and a rerun of the same configuration computes only the points no saved tile holds.
 The run directory is named by a fingerprint of everything that determines the results
 (drill string, bit-rock law, solver, grid, and the source of the numerics), so tiles of
-different configurations or kernel versions never mix. ``parallel.backend = dask`` sends the same tasks through joblib's Dask backend.
+different configurations or kernel versions never mix. ``parallel.backend = dask``
+sends the same tasks through joblib's Dask backend.
 """
 
 import contextlib
