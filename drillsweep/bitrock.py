@@ -115,21 +115,33 @@ def cutting_factors(law, rows, progress, turned, depth, peak):
     """
     if law != LAW_SAWTOOTH:
         return 1.0, 1.0
-    torque = 0.0
-    weight = 0.0
-    if turned > 0.0 and depth > 0.0:
-        # row k advances by turned / Δα_k = (turned / d) · rows[3, k] chips
-        scale = turned / depth
-        inv_scale = depth / turned
-        for k in range(rows.shape[1]):
-            s = sawtooth_mean(progress[k], scale * rows[3, k], inv_scale * rows[2, k])
-            torque += rows[0, k] * s
-            weight += rows[1, k] * s
-    else:
-        for k in range(rows.shape[1]):
+    n_rows = rows.shape[1]
+    if not (turned > 0.0 and depth > 0.0):
+        torque = 0.0
+        weight = 0.0
+        for k in range(n_rows):
             torque += rows[0, k] * progress[k]
             weight += rows[1, k] * progress[k]
-    return peak * torque, peak * weight
+        return peak * torque, peak * weight
+    # row k advances by turned / Δα_k = (turned / d) · rows[3, k] chips. Rows are summed
+    # in two interleaved partial sums (even and odd rows), which halves the chain of
+    # dependent additions the step waits for
+    scale = turned / depth
+    inv_scale = depth / turned
+    torque_even, torque_odd, weight_even, weight_odd = 0.0, 0.0, 0.0, 0.0
+    for k in range(0, n_rows - 1, 2):
+        s = sawtooth_mean(progress[k], scale * rows[3, k], inv_scale * rows[2, k])
+        s_next = sawtooth_mean(progress[k + 1], scale * rows[3, k + 1], inv_scale * rows[2, k + 1])
+        torque_even += rows[0, k] * s
+        weight_even += rows[1, k] * s
+        torque_odd += rows[0, k + 1] * s_next
+        weight_odd += rows[1, k + 1] * s_next
+    if n_rows % 2 == 1:
+        k = n_rows - 1
+        s = sawtooth_mean(progress[k], scale * rows[3, k], inv_scale * rows[2, k])
+        torque_even += rows[0, k] * s
+        weight_even += rows[1, k] * s
+    return peak * (torque_even + torque_odd), peak * (weight_even + weight_odd)
 
 
 @njit(cache=True, inline="always", error_model="numpy")

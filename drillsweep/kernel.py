@@ -336,8 +336,8 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
                 su1, sp1, d_pred = s_u, s_phi, dep[i]
             ap1 = sp1 - cut_phi * d_pred * f_t
             if law == LAW_SAWTOOTH:
-                p_pred = p0_ + dt * w0_ + dt * dt * (a_phi / 3.0 + ap1 / 6.0)
-                f_t, f_w = cutting_factors(law, rows, progress, p_pred - p0_, dep[i], peak)
+                turned = dt * w0_ + dt * dt * (a_phi / 3.0 + ap1 / 6.0)  # predicted
+                f_t, f_w = cutting_factors(law, rows, progress, turned, dep[i], peak)
                 ap1 = sp1 - cut_phi * d_pred * f_t
             au1 = su1 - cut_u * d_pred * f_w
             for iteration in range(max_iterations):

@@ -11,6 +11,8 @@ No length scale built from Table 1 reproduces v_ref exactly (K_t ω_t / (n ε a�
 off), so v_ref is a configurable constant fitted to Table 2 (default 9.78e-4 m/s).
 """
 
+import math
+
 import numpy as np
 
 from .parameters import DrillString
@@ -18,6 +20,10 @@ from .validation import ParameterError
 
 
 def _as_checked_array(field: str, values, *, strictly_positive: bool) -> np.ndarray:
+    if isinstance(values, float | int):  # one point: the sweep's path, checked without numpy
+        value = float(values)
+        if math.isfinite(value) and (value > 0.0 or (not strictly_positive and value == 0.0)):
+            return np.float64(value)
     array = np.asarray(values, dtype=float)
     bad = ~np.isfinite(array) | ((array <= 0.0) if strictly_positive else (array < 0.0))
     if np.any(bad):
