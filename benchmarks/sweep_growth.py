@@ -3,13 +3,17 @@
 Each case maps a fresh run directory with 2 workers (after a warm-up that fills
 numba's cache and starts the workers) and reports the wall time and the time per
 point; linear growth shows as a constant time per point across grid sizes, and as a
-time per simulated second that does not grow with the duration.
+time per simulated second that does not grow with the duration. A least-squares line
+wall = fixed + slope × size is fitted to each series; the fixed part is the sweep's
+start-up (planning, dispatching the first tiles, writing the map), and the largest
+relative residual of the line says how linear the rest is.
 """
 
 import sys
 import tempfile
 from pathlib import Path
 
+import numpy as np
 from hydra import compose, initialize_config_dir
 from report import write_section
 
@@ -38,7 +42,7 @@ def run() -> dict:
     out = {"grid": [], "duration": []}
     with tempfile.TemporaryDirectory() as tmp:
         _time(Path(tmp), "warm", ["grid.n_omega0=4", "grid.n_nu=2"])
-        for n_nu in (3, 6, 12):  # 60, 120, 240 points over the default window
+        for n_nu in (12, 24, 48):  # 240, 480, 960 points over the default window
             seconds, points = _time(
                 Path(tmp), f"g{n_nu}", ["grid.n_omega0=20", f"grid.n_nu={n_nu}"]
             )
@@ -51,7 +55,7 @@ def run() -> dict:
                 f"d{duration:g}",
                 [
                     "grid.n_omega0=20",
-                    "grid.n_nu=6",
+                    "grid.n_nu=12",
                     f"solver.duration={duration}",
                     f"solver.window={duration / 3}",
                     "solver.early_stop=false",
@@ -64,7 +68,24 @@ def run() -> dict:
                     "ms_per_simulated_second_per_point": 1e3 * seconds / points / duration,
                 }
             )
+    out["grid_fit"] = _line([r["points"] for r in out["grid"]], out["grid"], "points")
+    out["duration_fit"] = _line(
+        [r["duration_s"] for r in out["duration"]], out["duration"], "simulated_second"
+    )
     return out
+
+
+def _line(sizes, rows, unit: str) -> dict:
+    """Least-squares wall = fixed + slope × size, and its largest relative residual."""
+    sizes = np.asarray(sizes, dtype=float)
+    walls = np.array([r["wall_seconds"] for r in rows])
+    slope, fixed = np.polyfit(sizes, walls, 1)
+    residual = np.max(np.abs(fixed + slope * sizes - walls) / walls)
+    return {
+        "fixed_seconds": float(fixed),
+        f"seconds_per_{unit}": float(slope),
+        "max_relative_residual": float(residual),
+    }
 
 
 def main() -> None:
@@ -76,6 +97,13 @@ def main() -> None:
         print(
             f"duration {row['duration_s']:5.0f} s: {row['wall_seconds']:.2f} s, "
             f"{row['ms_per_simulated_second_per_point']:.3f} ms per simulated s per point"
+        )
+    for name, unit in (("grid_fit", "point"), ("duration_fit", "simulated second")):
+        fit = results[name]
+        slope = next(v for k, v in fit.items() if k.startswith("seconds_per_"))
+        print(
+            f"{name}: {fit['fixed_seconds']:.2f} s + {1e3 * slope:.3f} ms per {unit}, "
+            f"largest residual {fit['max_relative_residual']:.1%}"
         )
     if len(sys.argv) > 1:
         write_section(sys.argv[1], "sweep_growth", results)

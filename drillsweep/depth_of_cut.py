@@ -140,7 +140,7 @@ def delayed_position(
 
 
 @njit(cache=True, error_model="numpy")
-def init_surface(surface, node_spacing, phi0, omega0, v0):
+def init_surface(surface, node_spacing, nodes_per_rad, phi0, omega0, v0):
     """Fill the sector with the helix left by uniform drilling up to t = 0.
 
     Returns (lower_node, lower_old): the node the blade passed last and its value
@@ -148,7 +148,7 @@ def init_surface(surface, node_spacing, phi0, omega0, v0):
     """
     m = surface.shape[0]
     sector = m * node_spacing
-    k_end = math.floor(phi0 / node_spacing)
+    k_end = math.floor(phi0 * nodes_per_rad)  # as surface_at finds it
     for k in range(k_end - m + 1, k_end + 1):
         surface[k % m] = v0 * (k * node_spacing - phi0) / omega0
     lower_old = v0 * (k_end * node_spacing - sector - phi0) / omega0
@@ -162,7 +162,7 @@ def _wrap(k, m):
     Exact (k is far below 2⁵³): floating-point division and rounding, corrected by one
     comparison, in place of a 64-bit integer division, which is slower by a multiple.
     """
-    index = int(k - m * np.floor(k / m))
+    index = int(k - m * np.floor(k * (1.0 / m)))
     if index >= m:
         index -= m
     elif index < 0:
@@ -171,10 +171,13 @@ def _wrap(k, m):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def surface_at(angle, surface, node_spacing, lower_node, lower_old):
-    """Surface depth seen by the blade at ``angle`` (linear between nodes)."""
+def surface_at(angle, surface, nodes_per_rad, lower_node, lower_old):
+    """Surface depth seen by the blade at ``angle`` (linear between nodes).
+
+    ``nodes_per_rad`` is 1 / node spacing (a multiplication here, not a division).
+    """
     m = surface.shape[0]
-    x = angle / node_spacing
+    x = angle * nodes_per_rad
     k = np.floor(x)
     w = x - k
     idx = _wrap(k, m)
@@ -184,14 +187,17 @@ def surface_at(angle, surface, node_spacing, lower_node, lower_old):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def cut_surface(a_old, u_old, a_new, u_new, surface, node_spacing, lower_node, lower_old):
+def cut_surface(
+    a_old, u_old, a_new, u_new, surface, node_spacing, nodes_per_rad, lower_node, lower_old
+):
     """Lower the surface where the blade passed from (a_old, u_old) to (a_new, u_new).
 
-    Returns the updated (lower_node, lower_old).
+    Node indices are found as in ``surface_at`` (angle × nodes_per_rad). Returns the
+    updated (lower_node, lower_old).
     """
     m = surface.shape[0]
-    k_old = math.floor(a_old / node_spacing)
-    k_new = math.floor(a_new / node_spacing)
+    k_old = math.floor(a_old * nodes_per_rad)
+    k_new = math.floor(a_new * nodes_per_rad)
     if k_new == k_old:
         return lower_node, lower_old
     slope = (u_new - u_old) / (a_new - a_old)  # dU/dΦ along the step

@@ -53,8 +53,8 @@ P_MASS, P_INERTIA, P_CA, P_CT, P_KA, P_KT = 0, 1, 2, 3, 4, 5
 P_W0, P_WF, P_TF, P_KW, P_KTC = 6, 7, 8, 9, 10
 P_V0, P_OMEGA0, P_PHI0, P_BLADES, P_DT, P_KICK = 11, 12, 13, 14, 15, 16
 P_SAW_PEAK, P_NODE_SPACING, P_EARLY_TOL, P_ITER_TOL, P_AXIAL_KICK = 17, 18, 19, 20, 21
-P_INV_MASS, P_INV_INERTIA = 22, 23  # 1/M, 1/I
-N_PAR = 24
+P_INV_MASS, P_INV_INERTIA, P_NODES_PER_RAD = 22, 23, 24  # 1/M, 1/I, 1/node spacing
+N_PAR = 25
 
 # ---- integer options -------------------------------------------------------------------
 O_STEPS, O_LAW, O_INTEGRATOR, O_DEPTH, O_WINDOW, O_EARLY, O_MAX_ITER, O_CHECK = range(8)
@@ -167,7 +167,7 @@ def _depth(
     """
     n = par[P_BLADES]
     if opt[O_DEPTH] == DEPTH_SURFACE:
-        s = surface_at(phi1, surface, par[P_NODE_SPACING], lower_node, lower_old)
+        s = surface_at(phi1, surface, par[P_NODES_PER_RAD], lower_node, lower_old)
         return n * (u1 - s), j_start, 0.0
     target = phi1 - 2.0 * math.pi / n
     u_back, j, theta = delayed_position(
@@ -277,7 +277,9 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
     cut_scale_phi = par[P_KTC] * par[P_INV_INERTIA]
     cut_scale_u = par[P_KW] * par[P_INV_MASS]
     u_range = 100.0 * par[P_W0] / par[P_KA] + 1000.0 * d0  # valid |U - V0 t| [m]
-    lower_node, lower_old = init_surface(surface, par[P_NODE_SPACING], par[P_PHI0], omega0, v0)
+    lower_node, lower_old = init_surface(
+        surface, par[P_NODE_SPACING], par[P_NODES_PER_RAD], par[P_PHI0], omega0, v0
+    )
     for k in range(progress.shape[0]):
         progress[k] = 0.0
 
@@ -498,7 +500,15 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
             events += 1
         if tracks_surface:
             lower_node, lower_old = cut_surface(
-                p0_, u0_, p1, u1, surface, par[P_NODE_SPACING], lower_node, lower_old
+                p0_,
+                u0_,
+                p1,
+                u1,
+                surface,
+                par[P_NODE_SPACING],
+                par[P_NODES_PER_RAD],
+                lower_node,
+                lower_old,
             )
         else:
             j_lag = j_new

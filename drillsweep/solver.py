@@ -234,6 +234,7 @@ class Simulator:
             8, math.ceil(sector / (steady.rotation_speed * opts.dt) * opts.surface_nodes_per_step)
         )
         par[kernel.P_NODE_SPACING] = sector / nodes
+        par[kernel.P_NODES_PER_RAD] = nodes / sector
         par[kernel.P_EARLY_TOL] = opts.early_stop_tolerance
         par[kernel.P_ITER_TOL] = opts.iteration_tolerance
         opt = np.zeros(kernel.N_OPT, dtype=np.int64)

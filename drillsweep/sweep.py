@@ -14,6 +14,7 @@ sends the same tasks through joblib's Dask backend.
 
 import contextlib
 import dataclasses
+import functools
 import hashlib
 import json
 import math
@@ -47,11 +48,16 @@ NUMERICS_SOURCES = ("kernel.py", "depth_of_cut.py", "bitrock.py", "solver.py", "
 
 
 def numerics_digest() -> str:
-    """SHA-256 of the numerics' source files."""
+    """SHA-256 of the numerics' source files as they are on disk now."""
     digest = hashlib.sha256()
     for name in NUMERICS_SOURCES:
         digest.update((Path(__file__).parent / name).read_bytes())
     return digest.hexdigest()
+
+
+# taken once, at import: the digest of the code this process runs. Read again at every
+# use, an edit of the sources during a sweep would move its run directory under it
+NUMERICS_DIGEST = numerics_digest()
 
 
 @dataclass(frozen=True)
@@ -71,7 +77,7 @@ class Physics:
             "omega0": [float(x).hex() for x in omega0],
             "nu": [float(x).hex() for x in nu],
             "kernel_metrics": kernel.N_METRICS,
-            "numerics": numerics_digest(),
+            "numerics": NUMERICS_DIGEST,
         }
         text = json.dumps(payload, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()
@@ -101,7 +107,7 @@ class SweepSpec:
     def n_points(self) -> int:
         return self.nu.size * self.omega0.size
 
-    @property
+    @functools.cached_property
     def fingerprint(self) -> str:
         return self.physics.fingerprint(self.omega0, self.nu)
 

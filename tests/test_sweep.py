@@ -65,6 +65,19 @@ def test_default_grid_covers_table2_and_the_experiment_with_margin(composer):
     assert fig5.shape == (200, 200)
 
 
+def test_run_directory_follows_the_numerics_code_and_stays_put_during_a_run(composer, monkeypatch):
+    from drillsweep import sweep
+
+    spec = sweep_spec(composer())
+    before = spec.run_dir
+    # the sources change while the sweep runs (an edit, a checkout): its directory stays
+    monkeypatch.setattr(sweep, "numerics_digest", lambda: "edited")
+    monkeypatch.setattr(sweep, "NUMERICS_DIGEST", "edited")
+    assert spec.run_dir == before
+    # a sweep started on the new code gets a directory of its own
+    assert sweep_spec(composer()).run_dir != before
+
+
 @pytest.mark.parametrize(
     ("override", "field"),
     [
