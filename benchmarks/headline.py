@@ -4,7 +4,7 @@ Runs the command a user types, ``python -m drillsweep -m +experiment=fig5
 model=original,improved``, in a subprocess with its maps and tiles in a temporary
 directory, and times it from start to exit (interpreter start, configuration, worker
 start-up, numba cache loading and writing the NetCDF maps included). The step is the
-default dt = 1 ms, the one whose maps change in 0.4 % (original) and 1.3 % (improved) of
+default dt = 1 ms, the one whose maps change in 0.4 % (original) and 1.2 % (improved) of
 the cells at dt/2 (``make paper``, results/paper/numbers.json). The maps are then
 compared cell by cell with the committed ones in results/paper/, which ``make paper``
 computed with the same code: the headline is only a headline if it is the same map.

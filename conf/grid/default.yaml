@@ -1,5 +1,5 @@
 # Default map: covers Table 2's three points and the experiment point (ω0 = 6, ν = 1)
-# with margin; about 2 350 points, a few minutes for both models on 2 cores.
+# with margin; about 2 350 points, about 30 s for both models on 2 cores.
 defaults:
   - grid_schema
 
