@@ -64,21 +64,27 @@ def run() -> dict:
             out["duration"].append(
                 {
                     "duration_s": duration,
+                    "points": points,
                     "wall_seconds": seconds,
                     "ms_per_simulated_second_per_point": 1e3 * seconds / points / duration,
                 }
             )
-    out["grid_fit"] = _line([r["points"] for r in out["grid"]], out["grid"], "points")
+    out["grid_fit"] = _line(
+        [r["points"] for r in out["grid"]], [r["wall_seconds"] for r in out["grid"]], "point"
+    )
+    # per point, so that the slope is the cost of one simulated second of one run
     out["duration_fit"] = _line(
-        [r["duration_s"] for r in out["duration"]], out["duration"], "simulated_second"
+        [r["duration_s"] for r in out["duration"]],
+        [r["wall_seconds"] / r["points"] for r in out["duration"]],
+        "simulated_second_per_point",
     )
     return out
 
 
-def _line(sizes, rows, unit: str) -> dict:
+def _line(sizes, walls, unit: str) -> dict:
     """Least-squares wall = fixed + slope × size, and its largest relative residual."""
     sizes = np.asarray(sizes, dtype=float)
-    walls = np.array([r["wall_seconds"] for r in rows])
+    walls = np.asarray(walls, dtype=float)
     slope, fixed = np.polyfit(sizes, walls, 1)
     residual = np.max(np.abs(fixed + slope * sizes - walls) / walls)
     return {
@@ -98,7 +104,10 @@ def main() -> None:
             f"duration {row['duration_s']:5.0f} s: {row['wall_seconds']:.2f} s, "
             f"{row['ms_per_simulated_second_per_point']:.3f} ms per simulated s per point"
         )
-    for name, unit in (("grid_fit", "point"), ("duration_fit", "simulated second")):
+    for name, unit in (
+        ("grid_fit", "point"),
+        ("duration_fit", "simulated second of one point"),
+    ):
         fit = results[name]
         slope = next(v for k, v in fit.items() if k.startswith("seconds_per_"))
         print(

@@ -15,7 +15,7 @@ from report import write_section
 from drillsweep.config import CONFIG_DIR
 from drillsweep.sweep import execute, sweep_spec
 
-GRID = ["grid.n_omega0=24", "grid.n_nu=20"]  # 480 points over the default window
+GRID = ["grid.n_omega0=48", "grid.n_nu=40"]  # 1920 points over the default window
 
 
 def _spec(tmp: Path, n_jobs: int, name: str, extra=()):
