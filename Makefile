@@ -35,7 +35,7 @@ sweep: install ## default maps of both models into results/, and the Fig. 5 comp
 linear: install ## linear-stability map of the original model (200 x 200, seconds)
 	$(PY) -m drillsweep.linear_stability
 
-paper: install ## reproduce the paper into results/paper/ (Fig. 5 at 200 x 200: about 45 min)
+paper: install ## reproduce the paper into results/paper/ (Fig. 5 at 200 x 200: about 15 min)
 	$(PY) -m drillsweep -m +experiment=fig5 model=original,improved
 	$(PY) -m drillsweep -m +experiment=fig5_half_step model=original,improved
 	$(PY) -m drillsweep.paper
