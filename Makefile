@@ -45,7 +45,7 @@ $(BENCH_STAMP): $(STAMP)
 	$(PY) -m pip install --quiet -e '.[dev,bench]'
 	touch $(BENCH_STAMP)
 
-bench: $(BENCH_STAMP) ## run the benchmarks (about 8 min), write results/bench.json
+bench: $(BENCH_STAMP) ## run the benchmarks (about 5 min), write results/bench.json
 	$(PY) benchmarks/kernel_floor.py results/bench.json
 	$(PY) benchmarks/peer_jitcdde.py results/bench.json
 	$(PY) benchmarks/sweep_scaling.py results/bench.json

@@ -93,8 +93,9 @@ class BitRockLaw:
 def sawtooth_mean(progress, advance, inv_advance):
     """Exact mean of frac(x) for x from ``progress`` (in [0, 1)) to ``progress + advance``.
 
-    Uses ∫_0^X frac(x) dx = floor(X)/2 + frac(X)²/2, with frac² − progress² factored so
-    that a small advance inside one chip loses no digits; ``inv_advance`` is 1/advance.
+    Uses ∫_0^X frac(x) dx = floor(X)/2 + frac(X)²/2, with frac² − progress² factored,
+    which keeps the rounding error of a small advance inside one chip near
+    ulp / advance; ``inv_advance`` is 1/advance.
     An advance below 1e-12 chips returns the value at ``progress``. Branch-free, so that
     the loop over the rows pipelines.
     """

@@ -159,9 +159,13 @@ def init_surface(surface, node_spacing, nodes_per_rad, phi0, omega0, v0):
 def _wrap(k, m):
     """k modulo m for an integer-valued float k, as an integer index in [0, m).
 
-    Exact (k is far below 2⁵³): floating-point division and rounding, corrected by one
+    Exact for |k| < 2⁵⁰: floating-point division and rounding, corrected by one
     comparison, in place of a 64-bit integer division, which is slower by a multiple.
+    A non-finite or larger k (a diverging candidate state, which the kernel then fails
+    with a status) gives node 0, so that no index leaves the array.
     """
+    if not abs(k) < 1.0e15:
+        return 0
     index = int(k - m * np.floor(k * (1.0 / m)))
     if index >= m:
         index -= m

@@ -241,7 +241,7 @@ def _static_balance(par, t, u, phi, d, f_torque, f_weight, stick, v):
 def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface, metrics):
     """Integrate from the kicked uniform-drilling history; write histories and metrics.
 
-    Arrays (float64 unless stated): ``rows`` (3, K) cutter-row table, ``progress`` (K,)
+    Arrays (float64 unless stated): ``rows`` (4, K) cutter-row table, ``progress`` (K,)
     sawtooth phases, ``pos``/``vel``/``ang``/``spd``/``dep`` (n_steps+1,) U, U̇, Φ, Φ̇, d,
     ``flags`` int8 (n_steps+1,), ``surface`` (M,), ``metrics`` (N_METRICS,).
     Returns a status code.

@@ -44,7 +44,16 @@ from .validation import ParameterError, check_choice, check_integer, check_real
 BACKENDS = ("loky", "dask")
 # the sources of the numerics: a change in any of them gives new run directories, so
 # that tiles computed by an older kernel are never resumed into a map of a newer one
-NUMERICS_SOURCES = ("kernel.py", "depth_of_cut.py", "bitrock.py", "solver.py", "stationary.py")
+NUMERICS_SOURCES = (
+    "kernel.py",
+    "depth_of_cut.py",
+    "bitrock.py",
+    "solver.py",
+    "stationary.py",
+    "labels.py",
+    "parameters.py",
+    "plane.py",
+)
 
 
 def numerics_digest() -> str:
@@ -283,6 +292,12 @@ def _previous_configurations(spec: SweepSpec) -> list[str]:
             messages.append(
                 f"{other.parent} holds tiles of {spec.output_path} computed with other "
                 f"settings ({'; '.join(changed)}); they are not mixed into this run"
+            )
+        else:
+            messages.append(
+                f"{other.parent} holds tiles of {spec.output_path} with these settings "
+                "but computed by another version of the numerics code; they are not "
+                "mixed into this run"
             )
     return messages
 

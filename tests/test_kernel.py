@@ -286,3 +286,25 @@ def test_unknown_law_and_bad_points_are_errors():
 def test_status_codes_are_named():
     assert kernel.STATUS_NAMES[kernel.OK] == "ok"
     assert len(set(kernel.STATUS_NAMES)) == len(kernel.STATUS_NAMES)
+
+
+def test_surface_node_index_wraps_exactly_and_stays_in_the_array():
+    from drillsweep.depth_of_cut import _wrap
+
+    rng = np.random.default_rng(3)
+    for m in (7, 157, 1000):
+        ks = np.concatenate(
+            [rng.integers(-(2**40), 2**40, 2000), np.arange(-5, 6) * m, [m - 1, -1, 0]]
+        )
+        for k in ks:
+            assert _wrap(float(k), m) == int(k) % m, (k, m)
+    # a diverging candidate state: no index outside [0, m)
+    for k in (np.nan, np.inf, -np.inf, 2.0**61, -(2.0**70)):
+        assert 0 <= _wrap(k, 157) < 157
+
+
+def test_a_diverging_run_of_the_surface_formulation_fails_with_a_status():
+    label, metrics = simulate_point(
+        6.0, 1.0, depth_of_cut="surface", kick=1e308, duration=2.0, window=1.0
+    )
+    assert label == "failed"

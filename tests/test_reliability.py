@@ -153,6 +153,16 @@ def test_a_resume_with_other_settings_does_not_mix_and_says_what_differs(tmp_pat
     assert summary.reused_points == 0
 
 
+def test_a_rerun_after_a_change_of_the_numerics_code_says_so(tmp_path, monkeypatch):
+    from drillsweep import sweep
+
+    run(_cfg(tmp_path, "parallel.n_jobs=1"))
+    monkeypatch.setattr(sweep, "NUMERICS_DIGEST", "another version of the kernel")
+    with pytest.warns(UserWarning, match="another version of the numerics code"):
+        _, summary, _ = run(_cfg(tmp_path, "parallel.n_jobs=1"))
+    assert summary.reused_points == 0
+
+
 def test_same_configuration_gives_bit_identical_maps(tmp_path, reference):
     again, _, _ = run(_cfg(tmp_path, "parallel.n_jobs=2", "parallel.tile_size=3"))
     for name in reference.data_vars:
