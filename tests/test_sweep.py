@@ -70,8 +70,7 @@ def test_run_directory_follows_the_numerics_code_and_stays_put_during_a_run(comp
 
     spec = sweep_spec(composer())
     before = spec.run_dir
-    # the sources change while the sweep runs (an edit, a checkout): its directory stays
-    monkeypatch.setattr(sweep, "numerics_digest", lambda: "edited")
+    # the code changes while the sweep runs (an edit, a checkout): its directory stays
     monkeypatch.setattr(sweep, "NUMERICS_DIGEST", "edited")
     assert spec.run_dir == before
     # a sweep started on the new code gets a directory of its own
