@@ -39,7 +39,7 @@ def _floor(n_steps, dt, omega0, v0, phi0, feedback, chips, phases, pos, vel, ang
         v1 = vel[i] + dt * acc_u
         p1 = ang[i] + dt * spd[i] + 0.5 * dt * dt * acc_phi
         w1 = spd[i] + dt * acc_phi
-        back, j, _ = delayed_position(
+        back, j, _, _, _, _ = delayed_position(
             p1 - 0.5 * np.pi, i, p1, w1, u1, v1, dt, j, ang, spd, pos, vel, dt, omega0, phi0, v0
         )
         # the improved law's extra state: one sawtooth phase per cutter row, moved on by
@@ -57,7 +57,7 @@ def _floor(n_steps, dt, omega0, v0, phi0, feedback, chips, phases, pos, vel, ang
     return dep[n_steps]
 
 
-def run(repeats: int = 7, duration: float = 60.0) -> dict:
+def run(repeats: int = 31, duration: float = 60.0) -> dict:
     options = SolverOptions(duration=duration, window=10.0, early_stop=False)
     steps = options.n_steps
     buffers = [np.empty(steps + 1) for _ in range(5)]

@@ -70,87 +70,91 @@ class BitRockLaw:
         return np.linspace(0.0, drillstring.bit_radius, self.n_rows + 1)
 
     def row_tables(self, drillstring: DrillString) -> np.ndarray:
-        """Per-row constants for the kernel, float64 array of shape (4, K).
+        """Per-row constants for the kernel, float64 array of shape (7, K).
 
         Row 0: torque weight (a_k² − a_{k−1}²)/a²; row 1: weight-on-bit weight
         (a_k − a_{k−1})/a; row 2: chip angle per unit depth, Δα_k / d
-        = 4 / ((a_k + a_{k−1}) tan(ψ/2)) [rad/m]; row 3: its reciprocal [m/rad], so that
-        the kernel multiplies where it would otherwise divide once per row and step.
-        The weights of each row sum to one, so with S ≡ 1 the rows add up to eq. 2.
+        = 4 / ((a_k + a_{k−1}) tan(ψ/2)) [rad/m]; row 3: its reciprocal [m/rad];
+        rows 4 and 5: half the products of rows 0 and 1 with row 2 [rad/m], the weights
+        with which ``cutting_factors`` sums the rows' sawtooth integrals; row 6: the
+        smallest value of row 3, in every column [m/rad]. Each is computed once, so that
+        the kernel multiplies where it would otherwise divide, once per row and step.
+        The weights of rows 0 and 1 each sum to one, so with S ≡ 1 the rows add up to
+        eq. 2.
         """
         radii = self.row_radii(drillstring)
         a = drillstring.bit_radius
-        tables = np.empty((4, self.n_rows))
+        tables = np.empty((7, self.n_rows))
         tables[0] = np.diff(radii**2) / a**2
         tables[1] = np.diff(radii) / a
         half_angle = math.radians(self.crushing_angle) / 2.0
         tables[2] = 4.0 / ((radii[1:] + radii[:-1]) * math.tan(half_angle))
         tables[3] = 1.0 / tables[2]
+        tables[4] = 0.5 * tables[0] * tables[2]
+        tables[5] = 0.5 * tables[1] * tables[2]
+        tables[6] = tables[3].min()
         return tables
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def sawtooth_mean(progress, advance, inv_advance):
-    """Exact mean of frac(x) for x from ``progress`` (in [0, 1)) to ``progress + advance``.
+def sawtooth_integral(progress, advance):
+    """Twice the integral of frac(x) for x from ``progress`` (in [0, 1)) to ``progress + advance``.
 
-    Uses ∫_0^X frac(x) dx = floor(X)/2 + frac(X)²/2, with frac² − progress² factored,
-    which keeps the rounding error of a small advance inside one chip near
-    ulp / advance; ``inv_advance`` is 1/advance.
-    An advance below 1e-12 chips returns the value at ``progress``. Branch-free, so that
-    the loop over the rows pipelines.
+    Uses 2 ∫_0^X frac(x) dx = floor(X) + frac(X)², with frac² − progress² factored, which
+    keeps the rounding error of a small advance inside one chip near ulp, so that the
+    mean (this divided by 2 × advance) errs by about ulp / advance.
     """
     end = progress + advance
     whole = np.floor(end)  # a float: no round trip through an integer
     frac = end - whole
-    mean = (0.5 * whole + 0.5 * (frac - progress) * (frac + progress)) * inv_advance
-    return mean if advance > 1e-12 else progress
+    return whole + (frac - progress) * (frac + progress)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def cutting_factors(law, rows, progress, turned, depth, peak):
+def cutting_factors(law, rows, phases, turned, depth, peak):
     """Row-averaged sawtooth factors (torque, weight) over a step that turned ``turned`` rad.
 
-    ``progress`` (K,) holds each row's sawtooth phase at the start of the step; a step
-    that turns backward or is out of contact advances no row. For the original law and
-    for S ≡ 1 both factors are one.
+    ``phases`` (2, K): row 0 holds each cutter row's sawtooth phase at the start of the
+    step, in [0, 1); row 1 is scratch space for the rows' integrals. A step that turns
+    backward or is out of contact advances no row, and so does a step whose advance is
+    below 1e-12 chips in some row (the factor is then the sawtooth at the start). For
+    the original law and for S ≡ 1 both factors are one.
+
+    Row k advances by A_k = (turned / d) · rows[3, k] chips, and its mean sawtooth is its
+    integral divided by A_k. The torque factor Σ_k rows[0, k] · mean_k is therefore
+    (d / turned) · Σ_k rows[4, k] · (2 × integral_k): one reciprocal for all rows, and
+    1/d, known at the start of the step. The integrals are computed in a loop of their
+    own, with no sum carried from row to row, which the compiler turns into vector
+    instructions (several rows per instruction); the sums follow in row order.
     """
     if law != LAW_SAWTOOTH:
         return 1.0, 1.0
     n_rows = rows.shape[1]
-    if not (turned > 0.0 and depth > 0.0):
+    scale = turned * (1.0 / depth)
+    if not (turned > 0.0 and depth > 0.0 and scale * rows[6, 0] > 1e-12):
         torque = 0.0
         weight = 0.0
         for k in range(n_rows):
-            torque += rows[0, k] * progress[k]
-            weight += rows[1, k] * progress[k]
+            torque += rows[0, k] * phases[0, k]
+            weight += rows[1, k] * phases[0, k]
         return peak * torque, peak * weight
-    # row k advances by turned / Δα_k = (turned / d) · rows[3, k] chips. Rows are summed
-    # in two interleaved partial sums (even and odd rows), which halves the chain of
-    # dependent additions the step waits for
-    scale = turned / depth
-    inv_scale = depth / turned
-    torque_even, torque_odd, weight_even, weight_odd = 0.0, 0.0, 0.0, 0.0
-    for k in range(0, n_rows - 1, 2):
-        s = sawtooth_mean(progress[k], scale * rows[3, k], inv_scale * rows[2, k])
-        s_next = sawtooth_mean(progress[k + 1], scale * rows[3, k + 1], inv_scale * rows[2, k + 1])
-        torque_even += rows[0, k] * s
-        weight_even += rows[1, k] * s
-        torque_odd += rows[0, k + 1] * s_next
-        weight_odd += rows[1, k + 1] * s_next
-    if n_rows % 2 == 1:
-        k = n_rows - 1
-        s = sawtooth_mean(progress[k], scale * rows[3, k], inv_scale * rows[2, k])
-        torque_even += rows[0, k] * s
-        weight_even += rows[1, k] * s
-    return peak * (torque_even + torque_odd), peak * (weight_even + weight_odd)
+    for k in range(n_rows):
+        phases[1, k] = sawtooth_integral(phases[0, k], scale * rows[3, k])
+    torque = 0.0
+    weight = 0.0
+    for k in range(n_rows):
+        torque += rows[4, k] * phases[1, k]
+        weight += rows[5, k] * phases[1, k]
+    inv_scale = peak * (depth / turned)
+    return inv_scale * torque, inv_scale * weight
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def advance_sawtooth(law, rows, progress, turned, depth):
-    """Move each row's phase on by the angle turned forward in an accepted step."""
+def advance_sawtooth(law, rows, phases, turned, depth):
+    """Move each row's phase (``phases[0]``) on by the angle turned forward in an accepted step."""
     if law != LAW_SAWTOOTH or turned <= 0.0 or depth <= 0.0:
         return
-    scale = turned / depth
+    scale = turned * (1.0 / depth)
     for k in range(rows.shape[1]):
-        x = progress[k] + scale * rows[3, k]
-        progress[k] = x - np.floor(x)
+        x = phases[0, k] + scale * rows[3, k]
+        phases[0, k] = x - np.floor(x)

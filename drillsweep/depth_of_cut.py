@@ -83,7 +83,14 @@ def delayed_position(
 
     The history holds steps 0..i; the candidate (the state being solved for, a time
     ``cand_h`` after step i) closes it. Returns (U(t − t_n), interval index j, lag
-    fraction θ); j = i means the crossing lies inside the current step.
+    fraction θ, dU/d(target), dθ/d(target), linear); j = i means the crossing lies
+    inside the current step. The two derivatives are those of the interpolants, and
+    ``linear`` says whether they describe the look-up for a nearby target: true where
+    the bit turns forward through a stored interval (the interpolants are then C¹ in the
+    target), false where the crossing depends on the candidate or lies in an interval
+    with a stop or a reversal. The kernel uses them to move a look-up to a slightly
+    different target without repeating it; callers that do not use them pay nothing
+    once the function is inlined.
     """
     j = j_start
     if j > i:
@@ -121,8 +128,12 @@ def delayed_position(
     # interpolant of the inverse function t(Φ) (slopes 1/Φ̇): fourth order, no iteration
     floor = 1e-3 * span / h
     if w0 > floor and w1 > floor:
-        theta = _hermite(0.0, span / (h * w0), 1.0, span / (h * w1), 1.0, x)
-        return _hermite(u0, uv0, u1, uv1, h, theta), j, theta
+        m0 = span / (h * w0)
+        m1 = span / (h * w1)
+        theta = _hermite(0.0, m0, 1.0, m1, 1.0, x)
+        dtheta = _hermite_slope(0.0, m0, 1.0, m1, 1.0, x) / span
+        du = _hermite_slope(u0, uv0, u1, uv1, h, theta) * dtheta
+        return _hermite(u0, uv0, u1, uv1, h, theta), j, theta, du, dtheta, j < i
     # otherwise (a stop or a reversal inside the interval): Newton on Φ's Hermite cubic
     theta = x
     for _ in range(8):
@@ -133,7 +144,7 @@ def delayed_position(
         theta = min(max(theta - step, 0.0), 1.0)
         if abs(step) < 1e-10:  # quadratic convergence: the next step would be ~1e-20
             break
-    return _hermite(u0, uv0, u1, uv1, h, theta), j, theta
+    return _hermite(u0, uv0, u1, uv1, h, theta), j, theta, 0.0, 0.0, False
 
 
 # ---- surface formulation -----------------------------------------------------------
@@ -179,6 +190,8 @@ def surface_at(angle, surface, nodes_per_rad, lower_node, lower_old):
     """Surface depth seen by the blade at ``angle`` (linear between nodes).
 
     ``nodes_per_rad`` is 1 / node spacing (a multiplication here, not a division).
+    Returns (surface, its slope in the angle, the node k to the left as a float): the
+    surface is exactly that line for angles whose node is k.
     """
     m = surface.shape[0]
     x = angle * nodes_per_rad
@@ -187,7 +200,8 @@ def surface_at(angle, surface, nodes_per_rad, lower_node, lower_old):
     idx = _wrap(k, m)
     right_idx = idx + 1 if idx + 1 < m else 0
     left = lower_old if k == lower_node else surface[idx]
-    return (1.0 - w) * left + w * surface[right_idx]
+    right = surface[right_idx]
+    return (1.0 - w) * left + w * right, (right - left) * nodes_per_rad, k
 
 
 @njit(cache=True, inline="always", error_model="numpy")

@@ -43,6 +43,7 @@ leaves the order of the integrator in smooth phases intact.
 
 import math
 
+import numpy as np
 from numba import njit
 
 from .bitrock import LAW_SAWTOOTH, advance_sawtooth, cutting_factors
@@ -162,15 +163,18 @@ def _depth(
 ):  # fmt: skip
     """Depth of cut d (total per revolution) at a candidate state, the lag index and t_n.
 
-    The run's arrays are passed one by one: a tuple of them, unpacked in each of the
-    inlined copies, measured 5-30 % slower steps.
+    Also returns how the look-up moves with the bit angle at a fixed bit position: the
+    derivatives ∂d/∂Φ and ∂t_n/∂Φ, and a key that says for which angles they describe
+    it exactly to first order (see ``_same_piece``). The run's arrays are passed one by
+    one: a tuple of them, unpacked in each of the inlined copies, measured 5-30 % slower
+    steps.
     """
     n = par[P_BLADES]
     if opt[O_DEPTH] == DEPTH_SURFACE:
-        s = surface_at(phi1, surface, par[P_NODES_PER_RAD], lower_node, lower_old)
-        return n * (u1 - s), j_start, 0.0
+        s, slope, node = surface_at(phi1, surface, par[P_NODES_PER_RAD], lower_node, lower_old)
+        return n * (u1 - s), j_start, 0.0, -n * slope, 0.0, node
     target = phi1 - 2.0 * math.pi / n
-    u_back, j, theta = delayed_position(
+    u_back, j, theta, du_back, dtheta, linear = delayed_position(
         target,
         i,
         phi1,
@@ -193,7 +197,22 @@ def _depth(
     else:
         crossing = (j + theta) * par[P_DT]
     lag = t1 - crossing
-    return n * (u1 - u_back), j, lag
+    key = 0.0 if linear else math.nan
+    return n * (u1 - u_back), j, lag, -n * du_back, -par[P_DT] * dtheta, key
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _same_piece(opt, par, phi1, key):
+    """Whether the look-up that returned ``key`` is, at angle ``phi1``, on the same smooth
+    piece, so that its derivatives move it there to first order.
+
+    Surface: the same pair of nodes (the surface is a line between them). Delay: the
+    crossing was found on the stored history with the bit turning forward, where the
+    interpolants are continuously differentiable in the angle (key 0, else NaN).
+    """
+    if opt[O_DEPTH] == DEPTH_SURFACE:
+        return np.floor(phi1 * par[P_NODES_PER_RAD]) == key
+    return key == 0.0
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -207,7 +226,7 @@ def _rk4_stage(ctx, args, t, u, v, phi, w, h):
         d = d_start
     else:
         opt, par, pos, vel, ang, spd, surface = ctx
-        d, _, _ = _depth(
+        d, _, _, _, _, _ = _depth(
             opt, par, pos, vel, ang, spd, surface, i, t, u, v, phi, w, h, j_lag, lower_node,
             lower_old,
         )  # fmt: skip
@@ -241,7 +260,7 @@ def _static_balance(par, t, u, phi, d, f_torque, f_weight, stick, v):
 def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface, metrics):
     """Integrate from the kicked uniform-drilling history; write histories and metrics.
 
-    Arrays (float64 unless stated): ``rows`` (4, K) cutter-row table, ``progress`` (K,)
+    Arrays (float64 unless stated): ``rows`` (7, K) cutter-row table, ``progress`` (2, K)
     sawtooth phases, ``pos``/``vel``/``ang``/``spd``/``dep`` (n_steps+1,) U, U̇, Φ, Φ̇, d,
     ``flags`` int8 (n_steps+1,), ``surface`` (M,), ``metrics`` (N_METRICS,).
     Returns a status code.
@@ -261,6 +280,8 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
     tol = par[P_ITER_TOL]
     half_dt_ca = 0.5 * dt * par[P_CA] / par[P_MASS]
     sixth_dt2 = dt * dt / 6.0
+    third_dt2 = dt * dt / 3.0
+    half_dt = 0.5 * dt
     # reciprocals of the quasi-Newton derivatives (axial: without and with the cutting
     # stiffness) and of the scales of the convergence test and the early-stop deviation
     inv_jacobian_phi = 1.0 / (
@@ -280,8 +301,8 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
     lower_node, lower_old = init_surface(
         surface, par[P_NODE_SPACING], par[P_NODES_PER_RAD], par[P_PHI0], omega0, v0
     )
-    for k in range(progress.shape[0]):
-        progress[k] = 0.0
+    for k in range(progress.shape[1]):
+        progress[0, k] = 0.0
 
     # eqs. 21-22: U(0+) = 0, U̇(0+) = V0 (times axial_kick), Φ(0+) = Φ0, Φ̇(0+) = kick Ω0
     pos[0] = 0.0
@@ -292,7 +313,7 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
     rest = False
     ctx = (opt, par, pos, vel, ang, spd, surface)
     j_lag = -int(round(2.0 * math.pi / (n * omega0 * dt)))
-    d_now, j_lag, lag = _depth(
+    d_now, j_lag, lag, _, _, _ = _depth(
         opt, par, pos, vel, ang, spd, surface, 0, 0.0, pos[0], vel[0], ang[0], spd[0], dt,
         j_lag, lower_node, lower_old,
     )  # fmt: skip
@@ -321,10 +342,18 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
     s_u_prev, s_phi_prev, s_u_prev2, s_phi_prev2 = s_u, s_phi, s_u, s_phi
     smooth_predictor = False
     history_steps = 0  # steps since the last mode switch
+    p1_a, u1_a, d_a, j_a, lag_a, dd_a, dlag_a, key_a = 0.0, 0.0, 0.0, 0, 0.0, 0.0, 0.0, math.nan
     for i in range(n_steps):
         t1 = (i + 1) * dt
         u0_, v0_, p0_, w0_ = pos[i], vel[i], ang[i], spd[i]
         if implicit:
+            # the parts of the end state that the end accelerations do not change, so that
+            # each candidate state costs one multiplication and addition per variable
+            # (the step is one chain of dependent operations: no divisions on it)
+            u_base = u0_ + dt * v0_ + third_dt2 * a_u
+            v_base = v0_ + half_dt * a_u
+            p_turn = dt * w0_ + third_dt2 * a_phi
+            w_base = w0_ + half_dt * a_phi
             # predictor. The accelerations are split into the cutting term c d f, where
             # f is the step-averaged sawtooth (noisy from step to step), and the rest:
             # the rest and d are extrapolated from the last three steps (unless a mode
@@ -337,20 +366,39 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
             else:
                 su1, sp1, d_pred = s_u, s_phi, dep[i]
             ap1 = sp1 - cut_phi * d_pred * f_t
+            au1 = su1 - cut_u * d_pred * f_w
             if law == LAW_SAWTOOTH:
-                turned = dt * w0_ + dt * dt * (a_phi / 3.0 + ap1 / 6.0)  # predicted
+                # the end of the step predicted with the previous step's sawtooth factors:
+                # the new factors are the step-average over the angle turned to it, and the
+                # look-up at it does not wait for them, so the processor computes the two
+                # side by side; the first evaluation moves the look-up to the angle the new
+                # factors give through its derivative (an error of second order in a shift
+                # of O(h²) rad)
+                turned = p_turn + sixth_dt2 * ap1
+                p1_a = p0_ + turned
+                u1_a = u_base + sixth_dt2 * au1
+                d_a, j_a, lag_a, dd_a, dlag_a, key_a = _depth(
+                    opt, par, pos, vel, ang, spd, surface, i, t1, u1_a, v_base + half_dt * au1,
+                    p1_a, w_base + half_dt * ap1, dt, j_lag, lower_node, lower_old,
+                )  # fmt: skip
                 f_t, f_w = cutting_factors(law, rows, progress, turned, dep[i], peak)
                 ap1 = sp1 - cut_phi * d_pred * f_t
-            au1 = su1 - cut_u * d_pred * f_w
+                au1 = su1 - cut_u * d_pred * f_w
             for iteration in range(max_iterations):
-                u1 = u0_ + dt * v0_ + dt * dt * (a_u / 3.0 + au1 / 6.0)
-                v1 = v0_ + dt * 0.5 * (a_u + au1)
-                p1 = p0_ + dt * w0_ + dt * dt * (a_phi / 3.0 + ap1 / 6.0)
-                w1 = w0_ + dt * 0.5 * (a_phi + ap1)
-                d1, j_new, lag = _depth(
-                    opt, par, pos, vel, ang, spd, surface, i, t1, u1, v1, p1, w1, dt, j_lag,
-                    lower_node, lower_old,
-                )  # fmt: skip
+                u1 = u_base + sixth_dt2 * au1
+                v1 = v_base + half_dt * au1
+                p1 = p0_ + (p_turn + sixth_dt2 * ap1)
+                w1 = w_base + half_dt * ap1
+                if law == LAW_SAWTOOTH and iteration == 0 and _same_piece(opt, par, p1, key_a):
+                    shift = p1 - p1_a
+                    d1 = d_a + n * (u1 - u1_a) + dd_a * shift
+                    j_new = j_a
+                    lag = lag_a + dlag_a * shift
+                else:
+                    d1, j_new, lag, _, _, _ = _depth(
+                        opt, par, pos, vel, ang, spd, surface, i, t1, u1, v1, p1, w1, dt,
+                        j_lag, lower_node, lower_old,
+                    )  # fmt: skip
                 if iteration == 0:
                     branches = _branches(d1, v1, w1, stick, rest)
                 au_new, ap_new = _accelerations(
@@ -370,10 +418,10 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
                 # it is below the tolerance on the end velocities (relative to V0 and
                 # Ω0), the state is rebuilt from the updated accelerations and accepted
                 if max(abs(step_u) * converged_u, abs(step_phi) * converged_phi) < 1.0:
-                    u1 = u0_ + dt * v0_ + dt * dt * (a_u / 3.0 + au1 / 6.0)
-                    v1 = v0_ + dt * 0.5 * (a_u + au1)
-                    p1 = p0_ + dt * w0_ + dt * dt * (a_phi / 3.0 + ap1 / 6.0)
-                    w1 = w0_ + dt * 0.5 * (a_phi + ap1)
+                    u1 = u_base + sixth_dt2 * au1
+                    v1 = v_base + half_dt * au1
+                    p1 = p0_ + (p_turn + sixth_dt2 * ap1)
+                    w1 = w_base + half_dt * ap1
                     au_new, ap_new = au1, ap1
                     break
             # without convergence (a step across a switch) the last evaluated state and
@@ -408,7 +456,7 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
                 p1, w1 = p0_, 0.0
             if rest:
                 u1, v1 = u0_, 0.0
-            d1, j_new, lag = _depth(
+            d1, j_new, lag, _, _, _ = _depth(
                 opt, par, pos, vel, ang, spd, surface, i, t1, u1, v1, p1, w1, dt, j_lag,
                 lower_node, lower_old,
             )  # fmt: skip
@@ -456,7 +504,7 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
                 changed = True
         if changed or not implicit:
             if changed:
-                d1, j_new, lag = _depth(
+                d1, j_new, lag, _, _, _ = _depth(
                     opt, par, pos, vel, ang, spd, surface, i, t1, u1, v1, p1, w1, dt, j_lag,
                     lower_node, lower_old,
                 )  # fmt: skip

@@ -199,7 +199,7 @@ class Simulator:
         self.options = options or SolverOptions()
         n = self.options.n_steps + 1
         self._rows = self.law.row_tables(self.drillstring)
-        self._progress = np.zeros(self._rows.shape[1])
+        self._progress = np.zeros((2, self._rows.shape[1]))  # phases, scratch
         self._pos, self._vel, self._ang, self._spd, self._dep = (np.empty(n) for _ in range(5))
         self._flags = np.zeros(n, dtype=np.int8)
         self._surface = np.empty(1)

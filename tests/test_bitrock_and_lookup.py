@@ -1,0 +1,140 @@
+"""The kernel's building blocks against independent computations.
+
+The step-averaged sawtooth of the improved law against its integral summed one chip at
+a time; the delayed look-up and the bottom-hole surface, and
+the derivatives the kernel moves them by, against evaluations at nearby angles.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from drillsweep import DrillString
+from drillsweep.bitrock import (
+    LAW_ORIGINAL,
+    LAW_SAWTOOTH,
+    BitRockLaw,
+    advance_sawtooth,
+    cutting_factors,
+)
+from drillsweep.depth_of_cut import delayed_position, init_surface, surface_at
+
+ROWS = BitRockLaw(model="improved").row_tables(DrillString())
+
+
+def _chip_by_chip_mean(start, advance):
+    """Mean of frac(x) over [start, start + advance], summed one chip at a time.
+
+    Inside chip n the sawtooth is the line x − n, whose integral from a to b is
+    ((b − n)² − (a − n)²) / 2; the interval is cut at every integer it crosses.
+    """
+    end = start + advance
+    total, a = 0.0, start
+    while a < end:
+        n = math.floor(a)
+        b = min(end, n + 1.0)
+        total += ((b - n) ** 2 - (a - n) ** 2) / 2
+        a = b
+    return total / advance
+
+
+@pytest.mark.parametrize(
+    ("turned", "depth"),
+    [(0.02, 2e-4), (1e-4, 2e-4), (3e-3, 5e-5), (0.05, 1e-3)],  # many chips to a fraction of one
+)
+@pytest.mark.parametrize("peak", [1.0, 2.0])
+def test_step_averaged_sawtooth_matches_a_sampled_average(turned, depth, peak):
+    rng = np.random.default_rng(7)
+    phases = np.zeros((2, ROWS.shape[1]))
+    phases[0] = rng.random(ROWS.shape[1])
+    torque, weight = cutting_factors(LAW_SAWTOOTH, ROWS, phases, turned, depth, peak)
+    advances = turned / depth * ROWS[3]
+    means = np.array([_chip_by_chip_mean(p, a) for p, a in zip(phases[0], advances, strict=True)])
+    assert np.all(advances > 0)
+    assert torque == pytest.approx(peak * np.dot(ROWS[0], means), rel=1e-12)
+    assert weight == pytest.approx(peak * np.dot(ROWS[1], means), rel=1e-12)
+
+
+def test_a_step_that_does_not_turn_forward_takes_the_sawtooth_at_its_start():
+    phases = np.zeros((2, ROWS.shape[1]))
+    phases[0] = np.linspace(0.1, 0.9, ROWS.shape[1])
+    for turned, depth in [(-0.01, 2e-4), (0.0, 2e-4), (0.01, -1e-5)]:
+        torque, weight = cutting_factors(LAW_SAWTOOTH, ROWS, phases, turned, depth, 1.0)
+        assert torque == pytest.approx(np.dot(ROWS[0], phases[0]), rel=1e-14)
+        assert weight == pytest.approx(np.dot(ROWS[1], phases[0]), rel=1e-14)
+    assert cutting_factors(LAW_ORIGINAL, ROWS, phases, 0.01, 2e-4, 1.0) == (1.0, 1.0)
+
+
+def test_row_weights_sum_to_one_and_phases_advance_by_whole_chips():
+    assert ROWS[0].sum() == pytest.approx(1.0, rel=1e-14)
+    assert ROWS[1].sum() == pytest.approx(1.0, rel=1e-14)
+    assert np.all(ROWS[6] == ROWS[3].min())
+    phases = np.zeros((2, ROWS.shape[1]))
+    phases[0] = 0.25
+    turned, depth = 0.02, 2e-4
+    advance_sawtooth(LAW_SAWTOOTH, ROWS, phases, turned, depth)
+    expected = np.mod(0.25 + turned / depth * ROWS[3], 1.0)
+    assert np.allclose(phases[0], expected, rtol=0, atol=1e-12)
+    assert np.all((phases[0] >= 0) & (phases[0] < 1))
+
+
+def _history(n=400, dt=1e-3):
+    """A smooth history with the bit turning forward: Φ = Ω t + b sin, U = V t + c cos."""
+    t = np.arange(n) * dt
+    omega, v = 20.0, 6e-4
+    ang = omega * t + 0.3 * np.sin(7.0 * t)
+    spd = omega + 2.1 * np.cos(7.0 * t)
+    pos = v * t + 1e-4 * np.cos(5.0 * t)
+    vel = v - 5e-4 * np.sin(5.0 * t)
+    return pos, vel, ang, spd, dt, omega, v
+
+
+def _look_up(target, history, j_start=300):
+    pos, vel, ang, spd, dt, omega, v = history
+    i = len(ang) - 1
+    # the candidate closes the history one step after the last stored one
+    cand = (ang[i] + dt * spd[i], spd[i], pos[i] + dt * vel[i], vel[i])
+    return delayed_position(
+        target, i, *cand, dt, j_start, ang, spd, pos, vel, dt, omega, 0.0, v
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("target", [3.1, 5.0, 6.2])
+def test_delayed_look_up_moves_with_the_target_as_its_derivatives_say(target):
+    history = _history()
+    u, j, theta, du, dtheta, linear = _look_up(target, history)
+    assert linear and 0 <= j < len(history[0]) - 1
+    delta = 1e-6
+    up = _look_up(target + delta, history)
+    down = _look_up(target - delta, history)
+    assert (up[0] - down[0]) / (2 * delta) == pytest.approx(du, rel=1e-6)
+    if up[1] == down[1] == j:  # θ is measured within one interval
+        assert (up[2] - down[2]) / (2 * delta) == pytest.approx(dtheta, rel=1e-6)
+    # the first-order move is exact to second order in the shift
+    shift = 1e-7
+    moved = _look_up(target + shift, history)[0]
+    assert abs(u + du * shift - moved) < 1e-3 * abs(du * shift)
+
+
+def test_look_up_inside_the_current_step_is_not_linearised():
+    history = _history()
+    ang = history[2]
+    target = ang[-1] + 0.5 * history[4] * history[3][-1]  # between step i and the candidate
+    *_, linear = _look_up(target, history, j_start=len(ang) - 1)
+    assert not linear
+
+
+def test_surface_is_a_line_between_nodes_with_the_slope_it_returns():
+    m, sector = 400, 2 * math.pi / 4
+    spacing, per_rad = sector / m, m / sector
+    surface = np.empty(m)
+    lower_node, lower_old = init_surface(surface, spacing, per_rad, 0.3, 20.0, 6e-4)
+    surface += 1e-5 * np.sin(np.arange(m))  # a rough surface: slopes differ node to node
+    for angle in (0.1234, 0.7, 1.3):
+        s, slope, node = surface_at(angle, surface, per_rad, lower_node, lower_old)
+        assert node == math.floor(angle * per_rad)
+        inside = (node + 0.9) / per_rad - angle  # a shift that stays on the same piece
+        moved, _, same = surface_at(angle + inside, surface, per_rad, lower_node, lower_old)
+        assert same == node
+        assert moved == pytest.approx(s + slope * inside, rel=1e-12, abs=1e-18)
