@@ -22,13 +22,14 @@ from report import best_of, write_section
 
 from drillsweep.bitrock import BitRockLaw
 from drillsweep.depth_of_cut import delayed_position
+from drillsweep.kernel import CONTRACT
 from drillsweep.solver import Simulator, SolverOptions
 
 POINT = (7.336, 0.6416)  # Table 2, parameter 1 (stable)
 NO_ROWS = np.empty(0)  # the original law: no row phases
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)  # compiled as the kernel is
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)  # as the kernel is
 def _floor(n_steps, dt, omega0, v0, phi0, feedback, chips, phases, pos, vel, ang, spd, dep):
     pos[0], vel[0], ang[0], spd[0] = 0.0, v0, phi0, omega0
     j = -int(round(2.0 * np.pi / (4 * omega0 * dt)))

@@ -12,7 +12,13 @@ the step loop costs atomic reference-count updates, which took more than half of
 step time (``benchmarks/kernel_floor.py`` measures the step against a floor loop
 compiled the same way). The helpers that take arrays are inlined into the loop, and
 divisions by constants are multiplications by reciprocals computed once, because a
-step is one chain of dependent operations.
+step is one chain of dependent operations. The kernel also lets the compiler fuse a
+multiplication and an addition into one instruction with a single rounding
+(``fastmath={"contract"}``, LLVM's ``contract`` flag, and none of the other fast-math
+licences: no reassociation, no assumptions about NaN or infinity). That changes results
+by rounding only, and took 10-15 % off the improved law's step, whose sawtooth average
+is mostly multiply-adds; the original law's step measured up to 10 % slower with it,
+and stays well within its target.
 
 Integrators (both fixed-step):
 
@@ -48,6 +54,8 @@ from numba import njit
 
 from .bitrock import LAW_SAWTOOTH, advance_sawtooth, cutting_factors
 from .depth_of_cut import cut_surface, delayed_position, init_surface, surface_at
+
+CONTRACT = {"contract"}  # the one fast-math flag the kernel uses (see the module docstring)
 
 # ---- float parameters ----------------------------------------------------------------
 P_MASS, P_INERTIA, P_CA, P_CT, P_KA, P_KT = 0, 1, 2, 3, 4, 5
@@ -215,7 +223,7 @@ def _same_piece(opt, par, phi1, key):
     return key == 0.0
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _rk4_stage(ctx, args, t, u, v, phi, w, h):
     """Derivatives (U̇, Ü, Φ̇, Φ̈) at one RK4 stage, a time ``h`` after step i."""
     par = ctx[1]
@@ -256,7 +264,7 @@ def _static_balance(par, t, u, phi, d, f_torque, f_weight, stick, v):
     return drive, cap_fwd, cap_bwd, axial
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface, metrics):
     """Integrate from the kicked uniform-drilling history; write histories and metrics.
 
@@ -595,7 +603,7 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
     return status
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)
 def _window_statistics(par, window, n_end, pos, vel, spd, dep, flags, d0, metrics):
     """Extremes, means, time fractions and event counts over the last ``window`` steps."""
     start = max(0, n_end - window)
