@@ -351,6 +351,11 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
     smooth_predictor = False
     history_steps = 0  # steps since the last mode switch
     p1_a, u1_a, d_a, j_a, lag_a, dd_a, dlag_a, key_a = 0.0, 0.0, 0.0, 0, 0.0, 0.0, 0.0, math.nan
+    # the improved law's look-up is moved by its derivative only where the move is within
+    # the iteration tolerance (relative to the stationary depth of cut): its error, of
+    # second order in a move that small, is then far below what the iteration accepts,
+    # which its convergence test could not see; a larger move repeats the look-up
+    move_limit = tol * d0
     for i in range(n_steps):
         t1 = (i + 1) * dt
         u0_, v0_, p0_, w0_ = pos[i], vel[i], ang[i], spd[i]
@@ -380,8 +385,7 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
                 # the new factors are the step-average over the angle turned to it, and the
                 # look-up at it does not wait for them, so the processor computes the two
                 # side by side; the first evaluation moves the look-up to the angle the new
-                # factors give through its derivative (an error of second order in a shift
-                # of O(h²) rad)
+                # factors give through its derivative (see move_limit)
                 turned = p_turn + sixth_dt2 * ap1
                 p1_a = p0_ + turned
                 u1_a = u_base + sixth_dt2 * au1
@@ -397,8 +401,13 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
                 v1 = v_base + half_dt * au1
                 p1 = p0_ + (p_turn + sixth_dt2 * ap1)
                 w1 = w_base + half_dt * ap1
-                if law == LAW_SAWTOOTH and iteration == 0 and _same_piece(opt, par, p1, key_a):
-                    shift = p1 - p1_a
+                shift = p1 - p1_a
+                if (
+                    law == LAW_SAWTOOTH
+                    and iteration == 0
+                    and abs(dd_a * shift) <= move_limit
+                    and _same_piece(opt, par, p1, key_a)
+                ):
                     d1 = d_a + n * (u1 - u1_a) + dd_a * shift
                     j_new = j_a
                     lag = lag_a + dlag_a * shift

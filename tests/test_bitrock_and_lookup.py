@@ -9,8 +9,9 @@ import math
 
 import numpy as np
 import pytest
+from numba import njit
 
-from drillsweep import DrillString
+from drillsweep import DrillString, kernel
 from drillsweep.bitrock import (
     LAW_ORIGINAL,
     LAW_SAWTOOTH,
@@ -138,3 +139,50 @@ def test_surface_is_a_line_between_nodes_with_the_slope_it_returns():
         moved, _, same = surface_at(angle + inside, surface, per_rad, lower_node, lower_old)
         assert same == node
         assert moved == pytest.approx(s + slope * inside, rel=1e-12, abs=1e-18)
+
+
+@njit(error_model="numpy")
+def _depth_of(opt, par, pos, vel, ang, spd, surface, i, u1, phi1, lower_node, lower_old):
+    """The kernel's depth of cut at a candidate (u1, phi1) one step after step i."""
+    dt = par[kernel.P_DT]
+    return kernel._depth(
+        opt, par, pos, vel, ang, spd, surface, i, (i + 1) * dt, u1, vel[i], phi1, spd[i], dt,
+        i - 80, lower_node, lower_old,
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("formulation", [kernel.DEPTH_DELAY, kernel.DEPTH_SURFACE])
+def test_the_kernels_depth_of_cut_moves_with_the_angle_as_its_derivatives_say(formulation):
+    pos, vel, ang, spd, dt, omega, v = _history()
+    m, blades = 400, 4
+    sector = 2 * math.pi / blades
+    par = np.zeros(kernel.N_PAR)
+    par[kernel.P_BLADES], par[kernel.P_DT], par[kernel.P_OMEGA0], par[kernel.P_V0] = (
+        blades,
+        dt,
+        omega,
+        v,
+    )
+    par[kernel.P_NODE_SPACING], par[kernel.P_NODES_PER_RAD] = sector / m, m / sector
+    opt = np.zeros(kernel.N_OPT, dtype=np.int64)
+    opt[kernel.O_DEPTH] = formulation
+    surface = np.empty(m)
+    nodes = init_surface(surface, sector / m, m / sector, 0.0, omega, v)
+    surface -= 1e-5 * np.cos(np.arange(m))  # a rough surface: slopes differ node to node
+    i = len(ang) - 1
+    u1, phi1 = pos[i] + dt * vel[i], ang[i] + dt * spd[i] + 1e-6
+    d, j, lag, dd, dlag, key = _depth_of(opt, par, pos, vel, ang, spd, surface, i, u1, phi1, *nodes)
+    assert dd != 0.0
+    for shift, du in [(1e-8, 0.0), (-3e-8, 2e-10)]:
+        assert kernel._same_piece(opt, par, phi1 + shift, key)
+        exact = _depth_of(opt, par, pos, vel, ang, spd, surface, i, u1 + du, phi1 + shift, *nodes)
+        moved = d + blades * du + dd * shift
+        assert abs(moved - exact[0]) <= 1e-4 * abs(dd * shift), (moved, exact[0])
+        assert lag + dlag * shift == pytest.approx(
+            exact[2], rel=1e-12, abs=1e-3 * abs(dlag * shift)
+        )
+    if formulation == kernel.DEPTH_SURFACE:  # another pair of nodes: the move is refused
+        step_over = (math.floor(phi1 * par[kernel.P_NODES_PER_RAD]) + 1.5) / par[
+            kernel.P_NODES_PER_RAD
+        ]
+        assert not kernel._same_piece(opt, par, step_over, key)
