@@ -12,6 +12,17 @@ larger, by one sawtooth phase per cutter row; a second floor also moves those ph
 by the angle turned each step (``floor_with_row_phases_ns_per_step``), and the improved
 law is reported against both. The ratio kernel / floor is what the benchmark reports;
 absolute times vary with the machine.
+
+Protocol. A round runs every loop once, one after the other (about 30 ms in all), and
+the benchmark takes the best of 301 rounds, about 10 s. The best of repeated timings is
+the estimate the Python documentation recommends for ``timeit``: slower runs are the
+machine's doing, not the code's. On these hosts it matters: their speed for the kernel
+(not for the floor) changes within seconds, and the best of 15 to 31 rounds gave the
+improved law ratios from 1.9 to 2.9 for the same code in consecutive runs, while the
+best of 301 rounds repeats to within 0.2 (docs/performance.md). The median of the
+per-round ratios is reported beside it as a measure of how busy the host was, and the
+best ratio within each fifth of the rounds as a measure of how well the best one
+repeats.
 """
 
 import sys
@@ -58,7 +69,7 @@ def _floor(n_steps, dt, omega0, v0, phi0, feedback, chips, phases, pos, vel, ang
     return dep[n_steps]
 
 
-def run(repeats: int = 31, duration: float = 60.0) -> dict:
+def run(repeats: int = 301, duration: float = 60.0) -> dict:
     options = SolverOptions(duration=duration, window=10.0, early_stop=False)
     steps = options.n_steps
     buffers = [np.empty(steps + 1) for _ in range(5)]
@@ -120,10 +131,17 @@ def run(repeats: int = 31, duration: float = 60.0) -> dict:
             continue
         same_state = "floor_with_row_phases" if name.startswith("improved") else "floor"
         per_round = np.array(seconds[name]) / np.array(seconds["floor"])
+        fifths = [
+            min(case) / min(floor)
+            for case, floor in zip(
+                np.array_split(seconds[name], 5), np.array_split(seconds["floor"], 5), strict=True
+            )
+        ]
         results["cases"][name] = {
             "ns_per_step": ns[name],
             "ratio_to_floor": ns[name] / ns["floor"],
             "ratio_to_floor_median_of_rounds": float(np.median(per_round)),
+            "ratio_to_floor_best_of_each_fifth": [float(r) for r in fifths],
             "ratio_to_floor_of_the_same_state": ns[name] / ns[same_state],
         }
     return results
@@ -140,12 +158,13 @@ def main() -> None:
         f"{results['floor_with_row_phases_ns_per_step']:.0f} ns/step"
     )
     header = f"{'law/formulation':18s} {'ns/step':>8s} {'× floor':>8s} {'median':>7s}"
-    print(header + f" {'× same-state floor':>19s}")
+    print(header + f" {'× same-state floor':>19s}  best of each fifth of the rounds")
     for name, case in results["cases"].items():
+        fifths = " ".join(f"{r:.2f}" for r in case["ratio_to_floor_best_of_each_fifth"])
         print(
             f"{name:18s} {case['ns_per_step']:8.0f} {case['ratio_to_floor']:8.2f} "
             f"{case['ratio_to_floor_median_of_rounds']:7.2f} "
-            f"{case['ratio_to_floor_of_the_same_state']:19.2f}"
+            f"{case['ratio_to_floor_of_the_same_state']:19.2f}  {fifths}"
         )
     if len(sys.argv) > 1:
         write_section(sys.argv[1], "kernel", results, fresh=True)
