@@ -2,7 +2,8 @@
 
 Variables carry ``units`` and ``long_name``; the label follows CF with integer codes,
 ``flag_values`` and ``flag_meanings``; the attributes hold the provenance (resolved
-configuration as YAML, package version, git commit, solver settings, creation time).
+configuration as YAML, package version, git commit, solver settings, creation time,
+and the processors and compilers that computed its tiles).
 """
 
 import dataclasses
@@ -113,6 +114,8 @@ def build_map(spec, merged: dict) -> xr.Dataset:
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "config_yaml": spec.config_yaml,
         "fingerprint": spec.fingerprint,
+        # processor and compiler of every tile (sweep.compute_host), "; "-separated
+        "compute_hosts": "; ".join(sorted(set(merged["hosts"][merged["done"]]))),
         "Conventions": "CF-1.8",
         **{f"solver_{k}": (int(v) if isinstance(v, bool) else v) for k, v in solver.items()},
     }

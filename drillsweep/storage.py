@@ -50,28 +50,41 @@ def open_map(path: str | os.PathLike) -> xr.Dataset:
 TILE_ARRAYS = ("indices", "labels", "statuses", "metrics")
 
 
-def _checksum(arrays: dict, fingerprint: str) -> str:
+UNKNOWN_HOST = "unknown"  # the compute host of a tile saved before tiles recorded it
+
+
+def _checksum(arrays: dict, fingerprint: str, host: str | None) -> str:
     digest = hashlib.sha256(fingerprint.encode())
     for name in TILE_ARRAYS:
         array = np.ascontiguousarray(arrays[name])
         digest.update(name.encode())
         digest.update(str(array.dtype).encode() + str(array.shape).encode())
         digest.update(array.tobytes())
+    if host is not None:  # tiles saved before the host was recorded have none
+        digest.update(b"host" + host.encode())
     return digest.hexdigest()
 
 
-def save_tile(run_dir: Path, fingerprint: str, indices, labels, statuses, metrics) -> Path:
-    """Save one finished tile atomically (temporary file, fsync, rename), with a checksum."""
+def save_tile(
+    run_dir: Path, fingerprint: str, indices, labels, statuses, metrics, host: str | None = None
+) -> Path:
+    """Save one finished tile atomically (temporary file, fsync, rename), with a checksum.
+
+    ``host`` names the processor and compiler that computed it (``sweep.compute_host``);
+    it is covered by the checksum.
+    """
     arrays = {"indices": indices, "labels": labels, "statuses": statuses, "metrics": metrics}
     name = hashlib.sha256(np.ascontiguousarray(indices).tobytes()).hexdigest()[:16]
     target = Path(run_dir) / f"tile-{name}.npz"
     handle, tmp_name = tempfile.mkstemp(prefix=".tile-", suffix=".tmp", dir=run_dir)
+    extra = {} if host is None else {"host": np.array(host)}
     try:
         with os.fdopen(handle, "wb") as stream:
             np.savez(
                 stream,
                 fingerprint=np.array(fingerprint),
-                checksum=np.array(_checksum(arrays, fingerprint)),
+                checksum=np.array(_checksum(arrays, fingerprint, host)),
+                **extra,
                 **arrays,
             )
             stream.flush()
@@ -87,13 +100,15 @@ def load_tiles(run_dir: Path, fingerprint: str, n_points: int, n_metrics: int) -
     """Merge every valid saved tile of ``run_dir``; a damaged or foreign tile is set aside.
 
     Returns arrays ``labels`` (int8), ``statuses`` (int8), ``metrics`` (float64,
-    (n_points, n_metrics)) and ``done`` (bool) over the flattened grid.
+    (n_points, n_metrics)), ``done`` (bool) and ``hosts`` (str: the compute host of
+    each point's tile, ``""`` where none is done) over the flattened grid.
     """
     merged = {
         "labels": np.full(n_points, -1, dtype=np.int8),
         "statuses": np.full(n_points, -1, dtype=np.int8),
         "metrics": np.full((n_points, n_metrics), np.nan),
         "done": np.zeros(n_points, dtype=bool),
+        "hosts": np.full(n_points, "", dtype=object),
     }
     for path in sorted(Path(run_dir).glob("tile-*.npz")):
         problem = None
@@ -102,9 +117,10 @@ def load_tiles(run_dir: Path, fingerprint: str, n_points: int, n_metrics: int) -
                 arrays = {name: data[name] for name in TILE_ARRAYS}
                 stored_fingerprint = str(data["fingerprint"])
                 checksum = str(data["checksum"])
+                host = str(data["host"]) if "host" in data.files else None
             if stored_fingerprint != fingerprint:
                 problem = "it was computed for another configuration"
-            elif checksum != _checksum(arrays, fingerprint):
+            elif checksum != _checksum(arrays, fingerprint, host):
                 problem = "its checksum does not match its contents"
             elif arrays["metrics"].shape != (arrays["indices"].size, n_metrics) or (
                 arrays["indices"].size
@@ -125,4 +141,5 @@ def load_tiles(run_dir: Path, fingerprint: str, n_points: int, n_metrics: int) -
         merged["statuses"][idx] = arrays["statuses"]
         merged["metrics"][idx] = arrays["metrics"]
         merged["done"][idx] = True
+        merged["hosts"][idx] = UNKNOWN_HOST if host is None else host
     return merged

@@ -186,12 +186,29 @@ def plan_tiles(todo: np.ndarray, tile_size: int, n_jobs: int = 1) -> list[np.nda
     return [todo[k::n_tiles] for k in range(n_tiles)]
 
 
-def run_tile(physics: Physics, omega0: np.ndarray, nu: np.ndarray, indices: np.ndarray):
-    """Simulate the points of one tile; returns (indices, labels, statuses, metrics, seconds).
+def compute_host() -> str:
+    """The processor the kernel is compiled for in this process, and the compiler.
 
-    Runs in a worker process. A numerical failure is a point's status, never an
-    exception. ``seconds`` is the time spent inside the compiled kernel, for the share
-    of time the sweep spends outside it.
+    The kernel lets the compiler fuse multiplications and additions (docs/model.md),
+    and which it fuses depends on both: results computed by two of them agree to
+    rounding, not bit for bit. Each tile records it, and the map lists every one.
+    """
+    import llvmlite
+    import llvmlite.binding
+    import numba
+    from numba.core import config
+
+    cpu = config.CPU_NAME or llvmlite.binding.get_host_cpu_name()
+    return f"{cpu}, numba {numba.__version__} (llvmlite {llvmlite.__version__})"
+
+
+def run_tile(physics: Physics, omega0: np.ndarray, nu: np.ndarray, indices: np.ndarray):
+    """Simulate the points of one tile.
+
+    Returns (indices, labels, statuses, metrics, seconds, host). Runs in a worker
+    process. A numerical failure is a point's status, never an exception. ``seconds``
+    is the time spent inside the compiled kernel, for the share of time the sweep
+    spends outside it; ``host`` is the worker's ``compute_host()``.
     """
     simulator = Simulator(physics.drillstring, physics.law, physics.solver)
     labels = np.empty(indices.size, dtype=np.int8)
@@ -200,7 +217,7 @@ def run_tile(physics: Physics, omega0: np.ndarray, nu: np.ndarray, indices: np.n
     for k, (w, v) in enumerate(zip(omega0[indices], nu[indices], strict=True)):
         result = simulator.run(float(w), float(v))
         labels[k], statuses[k], metrics[k] = result.label, result.status, result.metrics
-    return indices, labels, statuses, metrics, simulator.kernel_seconds
+    return indices, labels, statuses, metrics, simulator.kernel_seconds, compute_host()
 
 
 @dataclass
@@ -368,8 +385,9 @@ def execute(
                         for result in jobs(
                             delayed(task)(spec.physics, omega0, nu, tile) for tile in tiles
                         ):
-                            indices, labels, statuses, metrics, seconds = result
-                            _save(spec, indices, labels, statuses, metrics)
+                            indices, labels, statuses, metrics, seconds, host = result
+                            _save(spec, indices, labels, statuses, metrics, host)
+                            saved["hosts"][indices] = host
                             saved["labels"][indices] = labels
                             saved["statuses"][indices] = statuses
                             saved["metrics"][indices] = metrics
@@ -395,6 +413,15 @@ def execute(
                         client.close()
     finally:
         bar.close()
+    hosts = sorted(set(saved["hosts"][saved["done"]]))
+    if len(hosts) > 1:
+        warnings.warn(
+            f"the tiles of {spec.output_path} were computed on {len(hosts)} kinds of "
+            f"processor or compiler ({'; '.join(hosts)}): their results agree to rounding, "
+            "not bit for bit, and labels in the band where coexisting motions compete "
+            "(omega0 < 2) can differ between them (docs/model.md)",
+            stacklevel=2,
+        )
     counts = np.bincount(saved["labels"].astype(np.int64), minlength=len(LABEL_NAMES))
     summary = SweepSummary(
         computed_points=int(spec.n_points - initially_done),
@@ -407,9 +434,9 @@ def execute(
     return saved, summary
 
 
-def _save(spec: SweepSpec, indices, labels, statuses, metrics) -> None:
+def _save(spec: SweepSpec, indices, labels, statuses, metrics, host) -> None:
     try:
-        save_tile(spec.run_dir, spec.fingerprint, indices, labels, statuses, metrics)
+        save_tile(spec.run_dir, spec.fingerprint, indices, labels, statuses, metrics, host)
     except OSError as error:
         raise SweepError(
             f"cannot save a finished tile in {spec.run_dir}: {error}. Every tile saved "

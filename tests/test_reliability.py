@@ -198,3 +198,51 @@ def test_a_full_disk_stops_with_a_clear_error_and_loses_nothing(tmp_path, refere
     stability_map, summary, _ = run(cfg)
     assert summary.reused_points > 0
     xr.testing.assert_equal(stability_map, reference)
+
+
+def test_the_map_names_the_processor_and_compiler_of_its_tiles(tmp_path, reference):
+    import llvmlite
+    import llvmlite.binding
+
+    hosts = reference.attrs["compute_hosts"]
+    assert hosts.split(", ")[0] == llvmlite.binding.get_host_cpu_name()
+    assert f"llvmlite {llvmlite.__version__}" in hosts
+    assert "; " not in hosts  # one kind of host computed every tile
+
+
+def test_tiles_from_another_processor_are_reused_and_the_map_lists_both(
+    tmp_path, reference, monkeypatch
+):
+    from drillsweep import sweep
+
+    cfg = _cfg(tmp_path, "parallel.n_jobs=1", "parallel.tile_size=4")
+    run(cfg)
+    tiles = _tiles(tmp_path)
+    for path in tiles[::2]:
+        path.unlink()
+    this_host = sweep.compute_host()
+    # n_jobs = 1 runs the tiles in this process, where the patch applies
+    monkeypatch.setattr(sweep, "compute_host", lambda: "othercpu, numba 0 (llvmlite 0)")
+    with pytest.warns(UserWarning, match="2 kinds of processor or compiler"):
+        stability_map, summary, _ = run(cfg)
+    assert 0 < summary.reused_points < stability_map.label.size
+    hosts = stability_map.attrs["compute_hosts"].split("; ")
+    assert sorted(hosts) == sorted([this_host, "othercpu, numba 0 (llvmlite 0)"])
+    xr.testing.assert_equal(stability_map, reference)
+
+
+def test_a_tile_saved_without_its_host_is_valid_and_counts_as_unknown(tmp_path):
+    indices = np.array([0, 2])
+    metrics = np.zeros((2, 3))
+    labels = statuses = np.zeros(2, dtype=np.int8)
+    storage_module.save_tile(tmp_path, "fp", indices, labels, statuses, metrics)
+    storage_module.save_tile(tmp_path, "fp", np.array([1]), labels[:1], statuses[:1],
+                             metrics[:1], host="somecpu")  # fmt: skip
+    merged = storage_module.load_tiles(tmp_path, "fp", 3, 3)
+    assert merged["done"].all()
+    assert list(merged["hosts"]) == [
+        storage_module.UNKNOWN_HOST,
+        "somecpu",
+        storage_module.UNKNOWN_HOST,
+    ]
+    assert not list(tmp_path.glob("*.damaged"))
