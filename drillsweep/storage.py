@@ -53,16 +53,30 @@ TILE_ARRAYS = ("indices", "labels", "statuses", "metrics")
 UNKNOWN_HOST = "unknown"  # the compute host of a tile saved before tiles recorded it
 
 
-def _checksum(arrays: dict, fingerprint: str, host: str | None) -> str:
+def _checksum(arrays: dict, fingerprint: str) -> str:
     digest = hashlib.sha256(fingerprint.encode())
     for name in TILE_ARRAYS:
         array = np.ascontiguousarray(arrays[name])
         digest.update(name.encode())
         digest.update(str(array.dtype).encode() + str(array.shape).encode())
         digest.update(array.tobytes())
-    if host is not None:  # tiles saved before the host was recorded have none
-        digest.update(b"host" + host.encode())
     return digest.hexdigest()
+
+
+def _host_checksum(checksum: str, host: str) -> str:
+    # a member of its own, so that the arrays' checksum stays what earlier versions
+    # wrote and read: they ignore the two host members, and read these tiles as before
+    return hashlib.sha256(f"{checksum}\nhost\n{host}".encode()).hexdigest()
+
+
+def check_host(host: str) -> str:
+    """``host`` if it can be stored and listed unchanged, else a ValueError."""
+    if not host or "; " in host or "\0" in host or host != host.strip():
+        raise ValueError(
+            f"compute host {host!r}: must be non-empty, without '; ', NUL or surrounding "
+            "blanks (it is stored in tiles and listed in the map's compute_hosts)"
+        )
+    return host
 
 
 def save_tile(
@@ -70,20 +84,26 @@ def save_tile(
 ) -> Path:
     """Save one finished tile atomically (temporary file, fsync, rename), with a checksum.
 
-    ``host`` names the processor and compiler that computed it (``sweep.compute_host``);
-    it is covered by the checksum.
+    ``host`` names the processor and compiler that computed it (``sweep.compute_host``),
+    with a checksum of its own over it and the arrays' checksum.
     """
     arrays = {"indices": indices, "labels": labels, "statuses": statuses, "metrics": metrics}
     name = hashlib.sha256(np.ascontiguousarray(indices).tobytes()).hexdigest()[:16]
     target = Path(run_dir) / f"tile-{name}.npz"
     handle, tmp_name = tempfile.mkstemp(prefix=".tile-", suffix=".tmp", dir=run_dir)
-    extra = {} if host is None else {"host": np.array(host)}
+    checksum = _checksum(arrays, fingerprint)
+    extra = {}
+    if host is not None:
+        extra = {
+            "host": np.array(check_host(host)),
+            "host_checksum": np.array(_host_checksum(checksum, host)),
+        }
     try:
         with os.fdopen(handle, "wb") as stream:
             np.savez(
                 stream,
                 fingerprint=np.array(fingerprint),
-                checksum=np.array(_checksum(arrays, fingerprint, host)),
+                checksum=np.array(checksum),
                 **extra,
                 **arrays,
             )
@@ -117,11 +137,15 @@ def load_tiles(run_dir: Path, fingerprint: str, n_points: int, n_metrics: int) -
                 arrays = {name: data[name] for name in TILE_ARRAYS}
                 stored_fingerprint = str(data["fingerprint"])
                 checksum = str(data["checksum"])
-                host = str(data["host"]) if "host" in data.files else None
+                host = host_checksum = None
+                if "host" in data.files:
+                    host, host_checksum = str(data["host"]), str(data["host_checksum"])
             if stored_fingerprint != fingerprint:
                 problem = "it was computed for another configuration"
-            elif checksum != _checksum(arrays, fingerprint, host):
+            elif checksum != _checksum(arrays, fingerprint):
                 problem = "its checksum does not match its contents"
+            elif host is not None and host_checksum != _host_checksum(checksum, host):
+                problem = "the checksum of its compute host does not match"
             elif arrays["metrics"].shape != (arrays["indices"].size, n_metrics) or (
                 arrays["indices"].size
                 and not 0 <= arrays["indices"].min() <= arrays["indices"].max() < n_points

@@ -38,7 +38,7 @@ from .config import drillstring_from_config, section
 from .labels import LABEL_NAMES
 from .parameters import DrillString
 from .solver import Simulator, SolverOptions
-from .storage import load_tiles, save_tile
+from .storage import UNKNOWN_HOST, load_tiles, save_tile
 from .validation import ParameterError, check_choice, check_integer, check_real
 
 BACKENDS = ("loky", "dask")
@@ -194,12 +194,18 @@ def compute_host() -> str:
     rounding, not bit for bit. Each tile records it, and the map lists every one.
     """
     import llvmlite
-    import llvmlite.binding
     import numba
-    from numba.core import config
+    from numba.core.registry import cpu_target
 
-    cpu = config.CPU_NAME or llvmlite.binding.get_host_cpu_name()
-    return f"{cpu}, numba {numba.__version__} (llvmlite {llvmlite.__version__})"
+    # what numba compiles for (and keys its own cache by): the target triple, the CPU's
+    # name and its features; a virtual machine can hide features (FMA, AVX-512) behind
+    # the same name, so a digest of them is part of the host
+    triple, cpu, features = cpu_target.target_context.codegen().magic_tuple()
+    digest = hashlib.sha256(features.encode()).hexdigest()[:8]
+    return (
+        f"{cpu} {triple} features {digest}, numba {numba.__version__} "
+        f"(llvmlite {llvmlite.__version__})"
+    )
 
 
 def run_tile(physics: Physics, omega0: np.ndarray, nu: np.ndarray, indices: np.ndarray):
@@ -385,6 +391,14 @@ def execute(
                         for result in jobs(
                             delayed(task)(spec.physics, omega0, nu, tile) for tile in tiles
                         ):
+                            if len(result) != 6:
+                                from . import __version__
+
+                                raise SweepError(
+                                    "a worker returned a tile in another format: it runs "
+                                    "another version of drillsweep than this process "
+                                    f"({__version__}); give every worker the same one"
+                                )
                             indices, labels, statuses, metrics, seconds, host = result
                             _save(spec, indices, labels, statuses, metrics, host)
                             saved["hosts"][indices] = host
@@ -413,15 +427,7 @@ def execute(
                         client.close()
     finally:
         bar.close()
-    hosts = sorted(set(saved["hosts"][saved["done"]]))
-    if len(hosts) > 1:
-        warnings.warn(
-            f"the tiles of {spec.output_path} were computed on {len(hosts)} kinds of "
-            f"processor or compiler ({'; '.join(hosts)}): their results agree to rounding, "
-            "not bit for bit, and labels in the band where coexisting motions compete "
-            "(omega0 < 2) can differ between them (docs/model.md)",
-            stacklevel=2,
-        )
+    _warn_of_mixed_hosts(spec, saved)
     counts = np.bincount(saved["labels"].astype(np.int64), minlength=len(LABEL_NAMES))
     summary = SweepSummary(
         computed_points=int(spec.n_points - initially_done),
@@ -432,6 +438,26 @@ def execute(
         label_counts={name: int(c) for name, c in zip(LABEL_NAMES, counts, strict=True)},
     )
     return saved, summary
+
+
+def _warn_of_mixed_hosts(spec: SweepSpec, saved: dict) -> None:
+    hosts = saved["hosts"][saved["done"]]
+    known = sorted(set(hosts) - {UNKNOWN_HOST})
+    if len(known) > 1:
+        warnings.warn(
+            f"the tiles of {spec.output_path} were computed on {len(known)} kinds of "
+            f"processor or compiler ({'; '.join(known)}): their results agree to rounding, "
+            "not bit for bit, and labels in the band where coexisting motions compete "
+            "(omega0 < 2) can differ between them (docs/model.md)",
+            stacklevel=3,
+        )
+    unknown = int(np.count_nonzero(hosts == UNKNOWN_HOST))
+    if unknown:
+        warnings.warn(
+            f"{unknown} points of {spec.output_path} come from tiles saved before tiles "
+            "recorded their compute host; the map lists them as 'unknown'",
+            stacklevel=3,
+        )
 
 
 def _save(spec: SweepSpec, indices, labels, statuses, metrics, host) -> None:

@@ -200,49 +200,109 @@ def test_a_full_disk_stops_with_a_clear_error_and_loses_nothing(tmp_path, refere
     xr.testing.assert_equal(stability_map, reference)
 
 
-def test_the_map_names_the_processor_and_compiler_of_its_tiles(tmp_path, reference):
+OTHER_HOST = "othercpu x86_64-unknown-linux-gnu features 00000000, numba 0 (llvmlite 0)"
+
+
+class OtherHostTask:
+    """``run_tile`` in a worker whose ``compute_host`` names another machine."""
+
+    def __call__(self, physics, omega0, nu, indices):
+        from drillsweep import sweep
+
+        real = sweep.compute_host
+        sweep.compute_host = lambda: OTHER_HOST  # in this worker process only
+        try:
+            return run_tile(physics, omega0, nu, indices)
+        finally:
+            sweep.compute_host = real
+
+
+def test_the_map_names_the_processor_and_compiler_of_its_tiles(reference):
     import llvmlite
     import llvmlite.binding
 
-    hosts = reference.attrs["compute_hosts"]
-    assert hosts.split(", ")[0] == llvmlite.binding.get_host_cpu_name()
-    assert f"llvmlite {llvmlite.__version__}" in hosts
-    assert "; " not in hosts  # one kind of host computed every tile
-
-
-def test_tiles_from_another_processor_are_reused_and_the_map_lists_both(
-    tmp_path, reference, monkeypatch
-):
     from drillsweep import sweep
 
-    cfg = _cfg(tmp_path, "parallel.n_jobs=1", "parallel.tile_size=4")
+    assert reference.attrs["compute_hosts"] == sweep.compute_host()  # one kind of host
+    if "NUMBA_CPU_NAME" not in os.environ:
+        assert reference.attrs["compute_hosts"].startswith(llvmlite.binding.get_host_cpu_name())
+    assert f"llvmlite {llvmlite.__version__}" in reference.attrs["compute_hosts"]
+
+
+def test_tiles_from_another_processor_are_reused_and_the_map_lists_both(tmp_path, reference):
+    from drillsweep import sweep
+    from drillsweep.maps import build_map
+
+    cfg = _cfg(tmp_path, "parallel.n_jobs=2", "parallel.tile_size=4")
     run(cfg)
-    tiles = _tiles(tmp_path)
-    for path in tiles[::2]:
+    for path in _tiles(tmp_path)[::2]:
         path.unlink()
-    this_host = sweep.compute_host()
-    # n_jobs = 1 runs the tiles in this process, where the patch applies
-    monkeypatch.setattr(sweep, "compute_host", lambda: "othercpu, numba 0 (llvmlite 0)")
+    spec = sweep_spec(cfg)
+    # the host is taken in the worker that computes the tile, not in this process
     with pytest.warns(UserWarning, match="2 kinds of processor or compiler"):
-        stability_map, summary, _ = run(cfg)
-    assert 0 < summary.reused_points < stability_map.label.size
+        merged, summary = execute(spec, task=OtherHostTask())
+    assert 0 < summary.reused_points < spec.n_points
+    stability_map = build_map(spec, merged)
     hosts = stability_map.attrs["compute_hosts"].split("; ")
-    assert sorted(hosts) == sorted([this_host, "othercpu, numba 0 (llvmlite 0)"])
+    assert sorted(hosts) == sorted([sweep.compute_host(), OTHER_HOST])
+    stored = {str(np.load(p)["host"]) for p in _tiles(tmp_path)}
+    assert stored == {sweep.compute_host(), OTHER_HOST}
     xr.testing.assert_equal(stability_map, reference)
 
 
-def test_a_tile_saved_without_its_host_is_valid_and_counts_as_unknown(tmp_path):
-    indices = np.array([0, 2])
-    metrics = np.zeros((2, 3))
-    labels = statuses = np.zeros(2, dtype=np.int8)
-    storage_module.save_tile(tmp_path, "fp", indices, labels, statuses, metrics)
-    storage_module.save_tile(tmp_path, "fp", np.array([1]), labels[:1], statuses[:1],
-                             metrics[:1], host="somecpu")  # fmt: skip
+def _old_checksum(arrays, fingerprint):
+    # the tile checksum as drillsweep wrote it before tiles recorded their host
+    import hashlib
+
+    digest = hashlib.sha256(fingerprint.encode())
+    for name in ("indices", "labels", "statuses", "metrics"):
+        array = np.ascontiguousarray(arrays[name])
+        digest.update(name.encode())
+        digest.update(str(array.dtype).encode() + str(array.shape).encode())
+        digest.update(array.tobytes())
+    return digest.hexdigest()
+
+
+def test_a_tile_saved_before_hosts_were_recorded_is_valid_and_counts_as_unknown(tmp_path):
+    arrays = {
+        "indices": np.array([0, 2]),
+        "labels": np.zeros(2, dtype=np.int8),
+        "statuses": np.zeros(2, dtype=np.int8),
+        "metrics": np.zeros((2, 3)),
+    }
+    checksum = _old_checksum(arrays, "fp")
+    np.savez(tmp_path / "tile-old.npz", fingerprint="fp", checksum=checksum, **arrays)
+    storage_module.save_tile(
+        tmp_path, "fp", np.array([1]), arrays["labels"][:1], arrays["statuses"][:1],
+        arrays["metrics"][:1], host="somecpu",
+    )  # fmt: skip
     merged = storage_module.load_tiles(tmp_path, "fp", 3, 3)
     assert merged["done"].all()
-    assert list(merged["hosts"]) == [
-        storage_module.UNKNOWN_HOST,
-        "somecpu",
-        storage_module.UNKNOWN_HOST,
-    ]
+    assert list(merged["hosts"]) == ["unknown", "somecpu", "unknown"]
     assert not list(tmp_path.glob("*.damaged"))
+    # and the new tile keeps the arrays' checksum of the old format, which older
+    # versions of drillsweep check
+    (new,) = [p for p in tmp_path.glob("tile-*.npz") if p.name != "tile-old.npz"]
+    with np.load(new) as data:
+        assert str(data["checksum"]) == _old_checksum(data, "fp")
+
+
+def test_a_tile_whose_host_was_changed_is_set_aside(tmp_path):
+    indices, labels, metrics = np.array([0]), np.zeros(1, dtype=np.int8), np.zeros((1, 3))
+    path = storage_module.save_tile(tmp_path, "fp", indices, labels, labels, metrics, host="a")
+    with np.load(path) as data:
+        members = {name: data[name] for name in data.files}
+    members["host"] = np.array("b")
+    np.savez(path, **members)
+    with pytest.warns(UserWarning, match="compute host does not match"):
+        merged = storage_module.load_tiles(tmp_path, "fp", 1, 3)
+    assert not merged["done"].any()
+
+
+@pytest.mark.parametrize("host", ["", "a; b", "a\0", " a"])
+def test_a_host_that_cannot_be_stored_unchanged_is_refused(tmp_path, host):
+    with pytest.raises(ValueError, match="compute host"):
+        storage_module.save_tile(
+            tmp_path, "fp", np.array([0]), np.zeros(1, np.int8), np.zeros(1, np.int8),
+            np.zeros((1, 3)), host=host,
+        )  # fmt: skip
