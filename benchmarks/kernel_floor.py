@@ -17,12 +17,15 @@ Protocol. A round runs every loop once, one after the other (about 30 ms in all)
 the benchmark takes the best of 301 rounds, about 10 s. The best of repeated timings is
 the estimate the Python documentation recommends for ``timeit``: slower runs are the
 machine's doing, not the code's. On these hosts it matters: their speed for the kernel
-(not for the floor) changes within seconds, and the best of 15 to 31 rounds gave the
-improved law ratios from 1.9 to 2.9 for the same code in consecutive runs, while the
-best of 301 rounds repeats to within 0.2 (docs/performance.md). The median of the
+(not for the floor) changes within seconds and over minutes, and the best of 15 to 31
+rounds gave the improved law ratios from 1.9 to 2.9 for the same code in consecutive
+runs; the best of 301 rounds varies less between runs, but still with the host's state
+(docs/performance.md gives the spread over recorded runs). The median of the
 per-round ratios is reported beside it as a measure of how busy the host was, and the
-best ratio within each fifth of the rounds as a measure of how well the best one
-repeats.
+best ratio within each fifth of the rounds (about 2 s each) as a measure of how the
+host moved during the run; the smallest of those is never above the best ratio of the
+whole run, whose kernel minimum lies in one of the fifths. ``compute_host`` names the
+processor and compiler.
 """
 
 import sys
@@ -35,6 +38,7 @@ from drillsweep.bitrock import BitRockLaw
 from drillsweep.depth_of_cut import delayed_position
 from drillsweep.kernel import CONTRACT
 from drillsweep.solver import Simulator, SolverOptions
+from drillsweep.sweep import compute_host
 
 POINT = (7.336, 0.6416)  # Table 2, parameter 1 (stable)
 NO_ROWS = np.empty(0)  # the original law: no row phases
@@ -70,6 +74,8 @@ def _floor(n_steps, dt, omega0, v0, phi0, feedback, chips, phases, pos, vel, ang
 
 
 def run(repeats: int = 301, duration: float = 60.0) -> dict:
+    if repeats < 5:
+        raise ValueError(f"repeats = {repeats}: at least 5 rounds (one per fifth)")
     options = SolverOptions(duration=duration, window=10.0, early_stop=False)
     steps = options.n_steps
     buffers = [np.empty(steps + 1) for _ in range(5)]
@@ -120,6 +126,7 @@ def run(repeats: int = 301, duration: float = 60.0) -> dict:
         "dt_s": options.dt,
         "point": POINT,
         "rounds": repeats,
+        "compute_host": compute_host(),
         "floor_ns_per_step": ns["floor"],
         "floor_independent_ns_per_step": ns["floor_independent"],
         "floor_with_row_phases_ns_per_step": ns["floor_with_row_phases"],
@@ -132,8 +139,8 @@ def run(repeats: int = 301, duration: float = 60.0) -> dict:
         same_state = "floor_with_row_phases" if name.startswith("improved") else "floor"
         per_round = np.array(seconds[name]) / np.array(seconds["floor"])
         fifths = [
-            min(case) / min(floor)
-            for case, floor in zip(
+            min(case_part) / min(floor_part)
+            for case_part, floor_part in zip(
                 np.array_split(seconds[name], 5), np.array_split(seconds["floor"], 5), strict=True
             )
         ]
