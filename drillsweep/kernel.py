@@ -210,6 +210,21 @@ def _depth(
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def _end_state(u_base, v_base, p0, p_turn, w_base, a_u1, a_phi1, sixth_dt2, half_dt):
+    """(U, U̇, Φ, Φ̇) at the end of a linear-acceleration step with end accelerations a₁.
+
+    x₁ = [x₀ + h v₀ + h² a₀/3] + (h²/6) a₁ and v₁ = [v₀ + h a₀/2] + (h/2) a₁, the brackets
+    computed once per step (``u_base``, ``v_base``, ``w_base``; for the angle, the turn
+    ``p_turn`` = h Φ̇₀ + h² Φ̈₀/3, added to Φ₀ last, so that the turn keeps its digits).
+    """
+    u1 = u_base + sixth_dt2 * a_u1
+    v1 = v_base + half_dt * a_u1
+    p1 = p0 + (p_turn + sixth_dt2 * a_phi1)
+    w1 = w_base + half_dt * a_phi1
+    return u1, v1, p1, w1
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _same_piece(opt, par, phi1, key):
     """Whether the look-up that returned ``key`` is, at angle ``phi1``, on the same smooth
     piece, so that its derivatives move it there to first order.
@@ -397,10 +412,9 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
                 ap1 = sp1 - cut_phi * d_pred * f_t
                 au1 = su1 - cut_u * d_pred * f_w
             for iteration in range(max_iterations):
-                u1 = u_base + sixth_dt2 * au1
-                v1 = v_base + half_dt * au1
-                p1 = p0_ + (p_turn + sixth_dt2 * ap1)
-                w1 = w_base + half_dt * ap1
+                u1, v1, p1, w1 = _end_state(
+                    u_base, v_base, p0_, p_turn, w_base, au1, ap1, sixth_dt2, half_dt
+                )
                 shift = p1 - p1_a
                 if (
                     law == LAW_SAWTOOTH
@@ -435,10 +449,9 @@ def _simulate(par, opt, rows, progress, pos, vel, ang, spd, dep, flags, surface,
                 # it is below the tolerance on the end velocities (relative to V0 and
                 # Ω0), the state is rebuilt from the updated accelerations and accepted
                 if max(abs(step_u) * converged_u, abs(step_phi) * converged_phi) < 1.0:
-                    u1 = u_base + sixth_dt2 * au1
-                    v1 = v_base + half_dt * au1
-                    p1 = p0_ + (p_turn + sixth_dt2 * ap1)
-                    w1 = w_base + half_dt * ap1
+                    u1, v1, p1, w1 = _end_state(
+                        u_base, v_base, p0_, p_turn, w_base, au1, ap1, sixth_dt2, half_dt
+                    )
                     au_new, ap_new = au1, ap1
                     break
             # without convergence (a step across a switch) the last evaluated state and

@@ -32,7 +32,7 @@ import numpy as np
 from joblib import Parallel, delayed, parallel_config
 from omegaconf import DictConfig, OmegaConf
 
-from . import kernel
+from . import __version__, kernel
 from .bitrock import BitRockLaw
 from .config import drillstring_from_config, section
 from .labels import LABEL_NAMES
@@ -392,8 +392,6 @@ def execute(
                             delayed(task)(spec.physics, omega0, nu, tile) for tile in tiles
                         ):
                             if len(result) != 6:
-                                from . import __version__
-
                                 raise SweepError(
                                     "a worker returned a tile in another format: it runs "
                                     "another version of drillsweep than this process "
