@@ -30,15 +30,15 @@ lint: install ## check style with ruff
 
 sweep: install ## default maps of both models into results/, and the Fig. 5 comparison
 	$(PY) -m drillsweep -m model=original,improved
-	$(PY) -m drillsweep.plots results/fig5_default results/map_original.nc results/map_improved.nc
+	$(PY) -m drillsweep.cli.plot results/fig5_default results/map_original.nc results/map_improved.nc
 
 linear: install ## linear-stability map of the original model (200 x 200, seconds)
-	$(PY) -m drillsweep.linear_stability
+	$(PY) -m drillsweep.cli.linear
 
 paper: install ## reproduce the paper into results/paper/ (Fig. 5 at 200 x 200: about 15 min)
 	$(PY) -m drillsweep -m +experiment=fig5 model=original,improved
 	$(PY) -m drillsweep -m +experiment=fig5_half_step model=original,improved
-	$(PY) -m drillsweep.paper
+	$(PY) -m drillsweep.cli.paper
 
 # the peer solver of the benchmarks (jitcdde, compiles C with the system's compiler)
 $(BENCH_STAMP): $(STAMP)

@@ -1,8 +1,7 @@
 """drillsweep: where a drill string drills smoothly, and where it sticks, slips or bounces.
 
-Public names are imported lazily (PEP 562), so ``import drillsweep`` stays light and the
-modules with command lines (``python -m drillsweep.plots``,
-``python -m drillsweep.linear_stability``) run without being imported twice.
+Public names are imported lazily (PEP 562), so ``import drillsweep`` stays light. The
+command lines live in ``drillsweep/cli/``.
 """
 
 import importlib
@@ -12,7 +11,12 @@ __version__ = "0.1.0"
 _PUBLIC = {
     "DrillString": "parameters",
     "ParameterError": "validation",
-    "LABEL_NAMES": "labels",
+    "LABEL_NAMES": "outputs",
+    "METRICS": "outputs",
+    "LABELS": "outputs",
+    "make_law": "laws",
+    "register_law": "laws",
+    "BitRockLaw": "laws",
     "SolverOptions": "solver",
     "simulate": "solver",
     "simulate_point": "solver",

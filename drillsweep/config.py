@@ -11,41 +11,51 @@ fig5, quick), ``solver`` (default), ``parallel`` (local, dask), and ``output``.
 
 from dataclasses import MISSING, dataclass, field, fields, make_dataclass
 from pathlib import Path
+from typing import Any
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import DictConfig, OmegaConf
 
-from .bitrock import BitRockLaw
+from .laws import LAWS
 from .parameters import DrillString
 from .solver import SolverOptions
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "conf"
 
 
-def _mirror(name: str, frozen_class, skip=()):
+def _mirror(name: str, frozen_class, extra=()):
     """A mutable dataclass with the fields and defaults of ``frozen_class``.
 
     The physics objects are frozen and validate themselves; their config groups mirror
     them field for field, so the two cannot drift apart.
     """
-    specs = [
-        (spec.name, spec.type, field(default=spec.default))
-        for spec in fields(frozen_class)
-        if spec.name not in skip
+    specs = [*extra] + [
+        (spec.name, spec.type, field(default=spec.default)) for spec in fields(frozen_class)
     ]
     return make_dataclass(name, specs)
 
 
 DrillStringConfig = _mirror("DrillStringConfig", DrillString)
 SolverConfig = _mirror("SolverConfig", SolverOptions)
-_LawFields = _mirror("_LawFields", BitRockLaw, skip=("model",))
 
 
-@dataclass
-class ModelConfig(_LawFields):  # type: ignore[valid-type, misc]
-    """The bit-rock law: ``name`` is ``original`` or ``improved``."""
+def law_schema(law_class):
+    """The config schema of a bit-rock law: ``name`` and the law's options."""
+    return _mirror(
+        f"{law_class.__name__}Config", law_class, [("name", str, field(default=law_class.name))]
+    )
 
-    name: str = "original"
+
+def register_law_config(law_class, *, as_option: bool = False) -> None:
+    """Store ``model/<name>_schema`` (what ``conf/model/<name>.yaml`` extends).
+
+    ``as_option`` also stores it as the option ``model=<name>`` itself, for a law whose
+    config is not a file of ``conf/`` (a law defined in a script or a test).
+    """
+    store = ConfigStore.instance()
+    store.store(group="model", name=f"{law_class.name}_schema", node=law_schema(law_class))
+    if as_option:
+        store.store(group="model", name=law_class.name, node=law_schema(law_class))
 
 
 @dataclass
@@ -83,7 +93,7 @@ class OutputConfig:
 class Config:
     """Top-level schema; groups are filled by the defaults list of ``conf/config.yaml``."""
 
-    model: ModelConfig = MISSING
+    model: Any = MISSING  # the schema of the chosen law (``law_schema``)
     drillstring: DrillStringConfig = MISSING  # type: ignore[valid-type]
     grid: GridConfig = MISSING
     solver: SolverConfig = MISSING  # type: ignore[valid-type]
@@ -92,7 +102,6 @@ class Config:
 
 
 GROUPS = {
-    "model": ModelConfig,
     "drillstring": DrillStringConfig,
     "grid": GridConfig,
     "solver": SolverConfig,
@@ -106,6 +115,8 @@ def register_configs() -> None:
     store.store(name="config_schema", node=Config)
     for group, schema in GROUPS.items():
         store.store(group=group, name=f"{group}_schema", node=schema)
+    for law_class in LAWS.values():
+        register_law_config(law_class)
 
 
 def section(cfg: DictConfig, name: str) -> dict:

@@ -1,8 +1,11 @@
-"""The label of a run: what motion the drill string settled into.
+"""The label of a run, from its stored metrics: what motion the drill string settled into.
 
-Codes are small integers, stored as int8 with CF ``flag_values``/``flag_meanings``.
+Labels are decided from the metrics a run reports (``outputs.METRICS``), not in the
+kernel: a sweep stores metrics, and the map builder labels them, so that a change of a
+rule here relabels saved tiles without simulating them again. The labels, their codes
+and colours are declared in ``outputs.LABELS``.
 
-Definitions (over the evaluation window, the last ``window`` seconds of the run):
+Rules (over the evaluation window, the last ``window`` seconds of the run):
 
 * ``stick_slip``: the bit was torsionally stuck (Φ̇ = 0 held by the rock) at some time;
 * ``bit_bounce``: the bit lifted off the rock at some time, by a clearance (−d) of more
@@ -15,50 +18,45 @@ Definitions (over the evaluation window, the last ``window`` seconds of the run)
   ``stationary_tolerance`` (default 1e-3);
 * ``oscillating``: neither, and a vibration of larger relative amplitude remains
   (a limit cycle, or a perturbation that decays too slowly to die out in the run);
-* ``failed``: the kernel returned a non-zero status (see ``kernel.STATUS_NAMES``).
+* ``failed``: the kernel returned a non-zero status (``outputs.STATUSES``).
 """
 
 import numpy as np
 
-from . import kernel
+from .outputs import LABEL_CODES, LABEL_NAMES, METRIC_INDEX
 
-STATIONARY, OSCILLATING, STICK_SLIP, BIT_BOUNCE, STICK_SLIP_AND_BIT_BOUNCE, FAILED = range(6)
-LABEL_NAMES = (
-    "stationary",
-    "oscillating",
-    "stick_slip",
-    "bit_bounce",
-    "stick_slip_and_bit_bounce",
-    "failed",
-)
-LABEL_CODES = {name: code for code, name in enumerate(LABEL_NAMES)}
+STATIONARY = LABEL_CODES["stationary"]
+OSCILLATING = LABEL_CODES["oscillating"]
+STICK_SLIP = LABEL_CODES["stick_slip"]
+BIT_BOUNCE = LABEL_CODES["bit_bounce"]
+STICK_SLIP_AND_BIT_BOUNCE = LABEL_CODES["stick_slip_and_bit_bounce"]
+FAILED = LABEL_CODES["failed"]
+
+_STICK = METRIC_INDEX["stick_fraction"]
+_DEPTH_MIN = METRIC_INDEX["depth_of_cut_min"]
+_DEVIATION = METRIC_INDEX["deviation_second_half"]
+_D0 = METRIC_INDEX["stationary_depth_of_cut"]
 
 
-def classify(
-    status: int,
-    metrics: np.ndarray,
-    stationary_tolerance: float,
-    bounce_tolerance: float = 0.0,
-    stationary_depth: float = 0.0,
-) -> int:
-    """Label code of one run from the kernel's status and window metrics.
+def classify_many(statuses, metrics, stationary_tolerance: float, bounce_tolerance: float):
+    """Label codes (int8) of runs from their statuses (P,) and metrics (P, N_METRICS)."""
+    statuses = np.asarray(statuses)
+    metrics = np.asarray(metrics, dtype=float).reshape(statuses.size, -1)
+    with np.errstate(invalid="ignore"):
+        stuck = metrics[:, _STICK] > 0.0
+        loose = metrics[:, _DEPTH_MIN] < -bounce_tolerance * metrics[:, _D0]
+        settled = metrics[:, _DEVIATION] <= stationary_tolerance
+    labels = np.where(settled, STATIONARY, OSCILLATING)
+    labels = np.where(loose, BIT_BOUNCE, labels)
+    labels = np.where(stuck, STICK_SLIP, labels)
+    labels = np.where(stuck & loose, STICK_SLIP_AND_BIT_BOUNCE, labels)
+    labels = np.where(statuses.ravel() != 0, FAILED, labels)
+    return labels.astype(np.int8)
 
-    ``bounce_tolerance`` is the clearance, relative to ``stationary_depth`` (d0), that a
-    loss of contact must exceed to count as bit-bounce.
-    """
-    if status != kernel.OK:
-        return FAILED
-    stuck = metrics[kernel.M_STICK_FRACTION] > 0.0
-    loose = metrics[kernel.M_DEPTH_MIN] < -bounce_tolerance * stationary_depth
-    if stuck and loose:
-        return STICK_SLIP_AND_BIT_BOUNCE
-    if stuck:
-        return STICK_SLIP
-    if loose:
-        return BIT_BOUNCE
-    if metrics[kernel.M_DEVIATION_SECOND] <= stationary_tolerance:
-        return STATIONARY
-    return OSCILLATING
+
+def classify(status: int, metrics, stationary_tolerance: float, bounce_tolerance: float = 0.0):
+    """Label code of one run from the kernel's status and window metrics."""
+    return int(classify_many([status], metrics, stationary_tolerance, bounce_tolerance)[0])
 
 
 def cf_attributes() -> dict:

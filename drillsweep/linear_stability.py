@@ -1,4 +1,4 @@
-"""Linear stability of stationary drilling for the original model (reference [15]).
+"""Linear stability of stationary drilling (reference [15]); the law supplies its coupling.
 
 Linearisation
 -------------
@@ -29,20 +29,18 @@ to round-off; N is chosen per point from the delay so that the spectral stage re
 every root that can reach the right half plane.
 """
 
-import argparse
 import math
 import os
-import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
 from .parameters import DrillString
 from .plane import check_plane_point, to_dimensional
-from .validation import check_integer
+from .laws import OriginalLaw
+from .validation import ParameterError, check_integer
 
 MAX_NODES = 96  # upper bound of the collocation nodes chosen per point
 
@@ -62,30 +60,32 @@ class LinearisedDrilling:
     delay: np.ndarray
 
 
-def linearise(omega0, nu, drillstring: DrillString | None = None, *, bit_rock_coupling=True):
+def linearise(
+    omega0, nu, drillstring: DrillString | None = None, *, bit_rock_coupling=True, law=None
+):
     """Linearised equations about stationary drilling at the points (ω0, ν) (flattened).
 
+    ``law`` (default: the original law) supplies the coupling G of its cutting forces
+    (``BitRockLaw.coupling``); a law without a linearisation is an error.
     ``bit_rock_coupling=False`` drops G: two independent damped oscillators remain, whose
     roots are known in closed form (used as a check of the spectral method).
     """
     ds = drillstring or DrillString()
+    law = law or OriginalLaw()
     omega0, nu = np.broadcast_arrays(*check_plane_point(omega0, nu))
     rotation_speed, feed_velocity = to_dimensional(omega0.ravel(), nu.ravel(), ds)
-    ratio = feed_velocity / rotation_speed  # V0/Ω0 [m/rad]
+    ratio = np.atleast_1d(feed_velocity / rotation_speed)  # V0/Ω0 [m/rad]
     coupling = np.zeros((ratio.size, 2, 2))
     if bit_rock_coupling:
-        kw = ds.n_blades * ds.cutting_weight_per_depth
-        kt = ds.n_blades * ds.cutting_torque_per_depth
-        coupling[:, 0, 0] = kw
-        coupling[:, 0, 1] = -kw * ratio
-        coupling[:, 1, 0] = kt
-        coupling[:, 1, 1] = -kt * ratio
+        coupling = law.coupling(ds, ratio)
+        if coupling is None:
+            raise ParameterError("model", law.name, "a law with a linearisation (original)")
     return LinearisedDrilling(
         mass=np.array([ds.mass, ds.inertia]),
         damping=np.array([ds.axial_damping, ds.torsional_damping]),
         stiffness=np.array([ds.axial_stiffness, ds.torsional_stiffness]),
         coupling=coupling,
-        delay=2.0 * math.pi / (ds.n_blades * rotation_speed),
+        delay=2.0 * math.pi / (ds.n_blades * np.atleast_1d(rotation_speed)),
     )
 
 
@@ -238,19 +238,25 @@ def rightmost_root(
     *,
     n_nodes: int | None = None,
     polish: bool = True,
+    law=None,
 ) -> complex:
     """Rightmost characteristic root of stationary drilling at (ω0, ν), original model.
 
     Returns a complex number in 1/s: the real part is the growth rate of the dominant
     mode (negative: stable), the imaginary part its angular frequency (>= 0) in rad/s.
     """
-    lin = linearise(float(omega0), float(nu), drillstring)
+    lin = linearise(float(omega0), float(nu), drillstring, law=law)
     nodes = default_nodes(lin) if n_nodes is None else check_integer("n_nodes", n_nodes, lower=2)
     return complex(rightmost_roots(lin, nodes, polish=polish)[0])
 
 
 def linear_stability_map(
-    omega0_values, nu_values, drillstring: DrillString | None = None, *, resolution: float = 1.0
+    omega0_values,
+    nu_values,
+    drillstring: DrillString | None = None,
+    *,
+    resolution: float = 1.0,
+    law=None,
 ) -> xr.Dataset:
     """Growth rate, frequency and stability of stationary drilling over a grid of the plane.
 
@@ -262,7 +268,8 @@ def linear_stability_map(
     )
     ds = drillstring or DrillString()
     nu_grid, omega_grid = np.meshgrid(nu_values, omega0_values, indexing="ij")
-    lin = linearise(omega_grid, nu_grid, ds)
+    law = law or OriginalLaw()
+    lin = linearise(omega_grid, nu_grid, ds, law=law)
     roots = rightmost_roots(lin, default_nodes(lin, resolution)).reshape(nu_grid.shape)
     rotation_speed, feed_velocity = to_dimensional(omega0_values, nu_values, ds)
     return xr.Dataset(
@@ -298,7 +305,8 @@ def linear_stability_map(
             ),
         },
         attrs={
-            "title": "Linear stability of stationary drilling (original model)",
+            "title": f"Linear stability of stationary drilling ({law.name} model)",
+            "model": law.name,
             "method": "Chebyshev collocation of the DDE generator, Newton-polished",
             "reference_velocity": ds.reference_velocity,
         },
@@ -326,33 +334,3 @@ def ascii_map(stability_map: xr.Dataset, width: int = 72, height: int = 24) -> s
     nu, om = stability_map["nu"].values, stability_map["omega0"].values
     header = f"stable '#' / unstable '.'   ν {nu[0]:g}..{nu[-1]:g} (up), ω0 {om[0]:g}..{om[-1]:g}"
     return "\n".join([header, *rows])
-
-
-def main(argv=None) -> None:
-    """Compute and save the linear-stability map of the original model."""
-    parser = argparse.ArgumentParser(description=main.__doc__)
-    parser.add_argument("--n", type=int, default=200, help="grid points per axis")
-    parser.add_argument("--omega0", type=float, nargs=2, default=(0.5, 12.0))
-    parser.add_argument("--nu", type=float, nargs=2, default=(0.05, 2.5))
-    parser.add_argument("--output", default="results/linear_stability_original.nc")
-    args = parser.parse_args(argv)
-    check_integer("--n", args.n, lower=2)
-    start = time.perf_counter()
-    result = linear_stability_map(np.linspace(*args.omega0, args.n), np.linspace(*args.nu, args.n))
-    elapsed = time.perf_counter() - start
-    result.attrs["wall_time_s"] = elapsed
-    from .plots import plot_linear_stability, save_figure
-    from .storage import write_dataset
-
-    write_dataset(result, args.output)
-    figure = str(Path(args.output).with_suffix(".png"))
-    save_figure(plot_linear_stability(result), figure)
-    print(ascii_map(result))
-    print(
-        f"{args.n}x{args.n} points in {elapsed:.1f} s; "
-        f"stable share {float(result.stable.mean()):.1%}; written to {args.output} and {figure}"
-    )
-
-
-if __name__ == "__main__":
-    main()

@@ -14,42 +14,10 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from . import kernel
-from .labels import LABEL_CODES, cf_attributes
+from .labels import cf_attributes, classify_many
 from .linear_stability import linear_stability_map, stability_boundary
+from .outputs import HALF_RANGES, LABEL_CODES, METRIC_INDEX, METRICS, RENAMED, STATUS_NAMES
 from .plane import to_dimensional
-
-# map variables that are half the range of a window metric: (name, (max, min), units, long_name)
-HALF_RANGES = (
-    (
-        "rotation_speed_amplitude",
-        (kernel.M_SPEED_MAX, kernel.M_SPEED_MIN),
-        "rad/s",
-        "half the peak-to-peak bit rotation speed over the evaluation window",
-    ),
-    (
-        "depth_of_cut_amplitude",
-        (kernel.M_DEPTH_MAX, kernel.M_DEPTH_MIN),
-        "m",
-        "half the peak-to-peak depth of cut per revolution over the evaluation window",
-    ),
-)
-# map variables that are window metrics as they are: (name, metric, units, long_name)
-METRICS = (
-    ("rotation_speed_mean", kernel.M_SPEED_MEAN, "rad/s", "mean bit rotation speed"),
-    ("depth_of_cut_mean", kernel.M_DEPTH_MEAN, "m", "mean depth of cut per revolution"),
-    ("stick_fraction", kernel.M_STICK_FRACTION, "1", "time fraction in torsional stick"),
-    ("bounce_fraction", kernel.M_LOOSE_FRACTION, "1", "time fraction out of contact (d <= 0)"),
-    ("rest_fraction", kernel.M_REST_FRACTION, "1", "time fraction axially at rest"),
-    ("penetration_rate", kernel.M_PENETRATION_RATE, "m/s", "mean rate of penetration"),
-    (
-        "residual_deviation",
-        kernel.M_DEVIATION_SECOND,
-        "1",
-        "max relative deviation from stationary drilling, second half of the window",
-    ),
-    ("steps", kernel.M_STEPS, "1", "time steps taken"),
-)
 
 
 def _git_commit() -> str:
@@ -66,8 +34,16 @@ def _git_commit() -> str:
         return "unknown"
 
 
-def _metric(metrics: np.ndarray, index: int, shape) -> np.ndarray:
-    return metrics[:, index].reshape(shape)
+def _metric(metrics: np.ndarray, name: str, shape) -> np.ndarray:
+    return metrics[:, METRIC_INDEX[name]].reshape(shape)
+
+
+def label_points(spec, merged: dict) -> np.ndarray:
+    """Label codes of the flattened grid from the stored statuses and metrics."""
+    solver = spec.physics.solver
+    return classify_many(
+        merged["statuses"], merged["metrics"], solver.stationary_tolerance, solver.bounce_tolerance
+    )
 
 
 def build_map(spec, merged: dict) -> xr.Dataset:
@@ -84,24 +60,29 @@ def build_map(spec, merged: dict) -> xr.Dataset:
         return (dims, values, {"units": units, "long_name": long_name})
 
     data = {
-        "label": (dims, merged["labels"].reshape(shape).astype(np.int8), cf_attributes()),
+        "label": (dims, label_points(spec, merged).reshape(shape), cf_attributes()),
         "status": (
             dims,
             merged["statuses"].reshape(shape).astype(np.int8),
             {
                 "long_name": "kernel status of the run",
-                "flag_values": np.arange(len(kernel.STATUS_NAMES), dtype=np.int8),
-                "flag_meanings": " ".join(kernel.STATUS_NAMES),
+                "flag_values": np.arange(len(STATUS_NAMES), dtype=np.int8),
+                "flag_meanings": " ".join(STATUS_NAMES),
             },
         ),
     }
-    for name, (top, bottom), units, long_name in HALF_RANGES:
+    for name, top, bottom, units, long_name in HALF_RANGES:
         half_range = 0.5 * (_metric(m, top, shape) - _metric(m, bottom, shape))
         data[name] = var(half_range, units, long_name)
-    for name, index, units, long_name in METRICS:
-        data[name] = var(_metric(m, index, shape), units, long_name)
-    if spec.physics.law.model == "original":
-        linear = linear_stability_map(spec.omega0, spec.nu, ds_phys)
+    for metric in METRICS:
+        if metric.map_variable:
+            data[metric.name] = var(_metric(m, metric.name, shape), metric.unit, metric.long_name)
+    for name, (metric_name, long_name) in RENAMED.items():
+        unit = METRICS[METRIC_INDEX[metric_name]].unit
+        data[name] = var(_metric(m, metric_name, shape), unit, long_name)
+    law = spec.physics.law
+    if law.coupling(ds_phys, np.ones(1)) is not None:
+        linear = linear_stability_map(spec.omega0, spec.nu, ds_phys, law=law)
         data["linear_growth_rate"] = var(
             linear["growth_rate"].values, "1/s", "growth rate of the linear theory's rightmost root"
         )

@@ -1,7 +1,7 @@
 """Reproduction of the paper: Figs. 3-7, Table 3, Fig. 5 and the step convergence.
 
 ``make paper`` first computes the Fig. 5 maps of both models (``conf/experiment/fig5``
-and ``fig5_half_step``), then runs ``python -m drillsweep.paper``, which simulates the
+and ``fig5_half_step``), then runs ``python -m drillsweep.cli.paper`` (``reproduce``), which simulates the
 paper's drilling points, draws the figures (PNG and PDF), writes the tables (CSV and
 Markdown) and collects every number that ``docs/reproduction.md`` quotes in
 ``results/paper/numbers.json``.
@@ -19,7 +19,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .labels import LABEL_CODES, LABEL_NAMES
+from .outputs import LABEL_CODES, LABEL_NAMES
 from .solver import simulate
 
 RESULTS = Path("results/paper")
@@ -221,7 +221,8 @@ def linear_theory_numbers(original_map) -> dict:
     }
 
 
-def main() -> None:
+def reproduce() -> None:
+    """Simulate, draw and tabulate everything of the paper into ``results/paper/``."""
     from .plots import plot_fig5, plot_map
     from .storage import open_map
 
@@ -294,6 +295,3 @@ def main() -> None:
     (RESULTS / "numbers.json").write_text(json.dumps(numbers, indent=2, default=str))
     print(f"figures, tables and numbers written to {RESULTS}/")
 
-
-if __name__ == "__main__":
-    main()

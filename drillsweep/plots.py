@@ -1,4 +1,7 @@
-"""Figures of the ω0–ν plane."""
+"""Figures of the ω0–ν plane: label maps, Fig. 5, the linear-stability map.
+
+Colours and names of the labels come from the one table of outputs (``outputs.py``).
+"""
 
 from pathlib import Path
 
@@ -6,6 +9,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
 from matplotlib.colors import TwoSlopeNorm
+
+from .outputs import LABEL_COLOURS, LABEL_NAMES
 
 
 def plot_linear_stability(stability_map: xr.Dataset, ax=None):
@@ -26,7 +31,8 @@ def plot_linear_stability(stability_map: xr.Dataset, ax=None):
     ax.figure.colorbar(mesh, ax=ax, label="growth rate of the rightmost root [1/s]")
     ax.set_xlabel("ω0 = Ω0/ω_t [1]")
     ax.set_ylabel("ν = V0/v_ref [1]")
-    ax.set_title("Linear stability of stationary drilling (original model); black: boundary")
+    model = stability_map.attrs.get("model", "original")
+    ax.set_title(f"Linear stability of stationary drilling ({model} model); black: boundary")
     return ax
 
 
@@ -36,22 +42,11 @@ def save_figure(ax, path) -> None:
     plt.close(ax.figure)
 
 
-LABEL_COLOURS = {
-    "stationary": "#4daf4a",
-    "oscillating": "#ffd92f",
-    "stick_slip": "#377eb8",
-    "bit_bounce": "#e41a1c",
-    "stick_slip_and_bit_bounce": "#984ea3",
-    "failed": "#000000",
-}
-
-
 def plot_map(stability_map: xr.Dataset, ax=None, *, title: str | None = None, legend=True):
     """Label map of a sweep: one colour and legend entry per label, stationary boundary."""
     from matplotlib.colors import BoundaryNorm, ListedColormap
     from matplotlib.patches import Patch
 
-    from .labels import LABEL_NAMES
     from .maps import stationary_boundary
 
     if ax is None:
@@ -130,25 +125,3 @@ def plot_fig5(maps: dict, path=None):
         )
         plt.close(fig)
     return fig
-
-
-def main(argv=None) -> None:
-    """Draw Fig. 5 from saved maps: ``python -m drillsweep.plots OUT MAP.nc [MAP.nc ...]``."""
-    import argparse
-
-    from .storage import open_map
-
-    parser = argparse.ArgumentParser(description=main.__doc__)
-    parser.add_argument("output", help="figure path (a .png and a .pdf are written)")
-    parser.add_argument("maps", nargs="+", help="NetCDF maps written by python -m drillsweep")
-    args = parser.parse_args(argv)
-    maps = {}
-    for path in args.maps:
-        stability_map = open_map(path)
-        maps[stability_map.attrs.get("model", Path(path).stem)] = stability_map
-    plot_fig5(maps, args.output)
-    print(f"figure written to {Path(args.output).with_suffix('.png')} and .pdf")
-
-
-if __name__ == "__main__":
-    main()

@@ -13,12 +13,13 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 import xarray as xr
 
-from . import kernel
-from .bitrock import BitRockLaw
-from .labels import LABEL_NAMES, classify
+from .labels import classify
+from .laws import LAWS, BitRockLaw, OriginalLaw, StationaryDrilling, law_option_names, make_law
+from .numerics import layout
+from .numerics.kernel import compile_kernel, kernel_for
+from .outputs import LABEL_NAMES, METRIC_NAMES, METRIC_UNITS, N_METRICS, STATUS_NAMES
 from .parameters import DrillString
 from .plane import check_plane_point, to_dimensional
-from .stationary import stationary_drilling
 from .validation import ParameterError, check_choice, check_integer, check_real
 
 INTEGRATORS = ("linear_acceleration", "rk4")
@@ -108,17 +109,25 @@ class SolverOptions:
             )
 
 
-def split_options(model: str, options: dict) -> tuple[BitRockLaw, SolverOptions]:
-    """Route keyword options to the bit-rock law or the solver; unknown names are errors."""
-    law_keys = {f.name for f in fields(BitRockLaw)} - {"model"}
+def split_options(model, options: dict) -> tuple[BitRockLaw, SolverOptions]:
+    """Route keyword options to the bit-rock law or the solver; unknown names are errors.
+
+    ``model`` is a law's name (its options come from ``options``) or a law object.
+    """
+    if isinstance(model, BitRockLaw):
+        law_keys: set[str] = set()
+    else:
+        check_choice("model", model, tuple(LAWS))
+        law_keys = law_option_names(model)
     solver_keys = {f.name for f in fields(SolverOptions)}
     for key in options:
         if key not in law_keys | solver_keys:
             known = ", ".join(sorted(law_keys | solver_keys))
             raise ParameterError(key, options[key], f"a known option: {known}")
-    law = BitRockLaw(model=model, **{k: v for k, v in options.items() if k in law_keys})
+    if not isinstance(model, BitRockLaw):
+        model = make_law(model, **{k: v for k, v in options.items() if k in law_keys})
     solver = SolverOptions(**{k: v for k, v in options.items() if k in solver_keys})
-    return law, solver
+    return model, solver
 
 
 @dataclass(frozen=True)
@@ -127,7 +136,7 @@ class PointResult:
 
     label: int
     status: int
-    metrics: np.ndarray  # (kernel.N_METRICS,) float64
+    metrics: np.ndarray  # (outputs.N_METRICS,) float64
 
     @property
     def label_name(self) -> str:
@@ -135,50 +144,6 @@ class PointResult:
 
     def as_dict(self) -> dict:
         return metrics_dict(self.metrics)
-
-
-METRIC_NAMES = (
-    "steps",
-    "time_end",
-    "rotation_speed_min",
-    "rotation_speed_max",
-    "rotation_speed_mean",
-    "axial_velocity_min",
-    "axial_velocity_max",
-    "axial_velocity_mean",
-    "depth_of_cut_min",
-    "depth_of_cut_max",
-    "depth_of_cut_mean",
-    "stick_fraction",
-    "rest_fraction",
-    "loose_fraction",
-    "stick_events",
-    "bounce_events",
-    "deviation_first_half",
-    "deviation_second_half",
-    "penetration_rate",
-    "early_stop",
-    "backward_fraction",
-    "max_delay",
-    "force_evaluations_per_step",
-    "window_length",
-)
-METRIC_UNITS = {
-    "time_end": "s",
-    "rotation_speed_min": "rad/s",
-    "rotation_speed_max": "rad/s",
-    "rotation_speed_mean": "rad/s",
-    "axial_velocity_min": "m/s",
-    "axial_velocity_max": "m/s",
-    "axial_velocity_mean": "m/s",
-    "depth_of_cut_min": "m",
-    "depth_of_cut_max": "m",
-    "depth_of_cut_mean": "m",
-    "penetration_rate": "m/s",
-    "max_delay": "s",
-    "force_evaluations_per_step": "1",
-    "window_length": "s",
-}
 
 
 def metrics_dict(metrics: np.ndarray) -> dict:
@@ -195,58 +160,98 @@ class Simulator:
         options: SolverOptions | None = None,
     ):
         self.drillstring = drillstring or DrillString()
-        self.law = law or BitRockLaw()
+        self.law = law or OriginalLaw()
         self.options = options or SolverOptions()
         n = self.options.n_steps + 1
-        self._rows = self.law.row_tables(self.drillstring)
-        self._progress = np.zeros((2, self._rows.shape[1]))  # phases, scratch
-        self._pos, self._vel, self._ang, self._spd, self._dep = (np.empty(n) for _ in range(5))
+        self._law_par, self._rows = self.law.kernel_parameters(self.drillstring)
+        self._phases = np.zeros((2, self._rows.shape[1]))  # phases, scratch
+        self._pos, self._vel, self._ang, self._spd, self._dep, self._wob, self._tob = (
+            np.empty(n) for _ in range(7)
+        )
         self._flags = np.zeros(n, dtype=np.int8)
         self._surface = np.empty(1)
         self._last = None
+        self._kernel = kernel_for(
+            self.law.parts,
+            self.options.integrator,
+            self.options.depth_of_cut,
+            self.law.kernel_key(),
+        )
         self.kernel_seconds = 0.0  # time spent inside the compiled kernel
+        self.compile_seconds = 0.0  # time spent compiling or loading it
 
     def check_point(self, omega0: float, nu: float) -> None:
         """Raise before any work if (ω0, ν) cannot be simulated with these options."""
         self.options.check_point(omega0, nu, self.drillstring)
 
+    def stationary(self, omega0: float, nu: float) -> StationaryDrilling:
+        """The law's stationary state at (ω0, ν)."""
+        rotation_speed, feed_velocity = to_dimensional(omega0, nu, self.drillstring)
+        return self.law.stationary(self.drillstring, rotation_speed, feed_velocity)
+
     def _pack(self, omega0: float, nu: float):
         ds, opts = self.drillstring, self.options
-        steady = stationary_drilling(omega0, nu, ds)
-        par = np.zeros(kernel.N_PAR)
-        par[kernel.P_MASS], par[kernel.P_INERTIA] = ds.mass, ds.inertia
-        par[kernel.P_INV_MASS], par[kernel.P_INV_INERTIA] = 1.0 / ds.mass, 1.0 / ds.inertia
-        par[kernel.P_CA], par[kernel.P_CT] = ds.axial_damping, ds.torsional_damping
-        par[kernel.P_KA], par[kernel.P_KT] = ds.axial_stiffness, ds.torsional_stiffness
-        par[kernel.P_W0] = steady.weight_on_bit
-        par[kernel.P_WF], par[kernel.P_TF] = ds.friction_weight, ds.friction_torque
-        par[kernel.P_KW] = ds.cutting_weight_per_depth
-        par[kernel.P_KTC] = ds.cutting_torque_per_depth
-        par[kernel.P_V0], par[kernel.P_OMEGA0] = steady.feed_velocity, steady.rotation_speed
-        par[kernel.P_PHI0] = steady.twist_offset
-        par[kernel.P_BLADES] = ds.n_blades
-        par[kernel.P_DT] = opts.dt
-        par[kernel.P_KICK] = opts.kick
-        par[kernel.P_AXIAL_KICK] = opts.axial_kick
-        par[kernel.P_SAW_PEAK] = self.law.sawtooth_peak
+        steady = self.stationary(omega0, nu)
+        par = np.zeros(layout.N_PAR)
+        par[layout.P_MASS], par[layout.P_INERTIA] = ds.mass, ds.inertia
+        par[layout.P_INV_MASS], par[layout.P_INV_INERTIA] = 1.0 / ds.mass, 1.0 / ds.inertia
+        par[layout.P_CA], par[layout.P_CT] = ds.axial_damping, ds.torsional_damping
+        par[layout.P_KA], par[layout.P_KT] = ds.axial_stiffness, ds.torsional_stiffness
+        par[layout.P_W0] = steady.weight_on_bit
+        par[layout.P_V0], par[layout.P_OMEGA0] = steady.feed_velocity, steady.rotation_speed
+        par[layout.P_PHI0] = steady.twist_offset
+        par[layout.P_BLADES] = ds.n_blades
+        par[layout.P_DT] = opts.dt
+        par[layout.P_KICK] = opts.kick
+        par[layout.P_AXIAL_KICK] = opts.axial_kick
         sector = 2.0 * math.pi / ds.n_blades
         nodes = max(
             8, math.ceil(sector / (steady.rotation_speed * opts.dt) * opts.surface_nodes_per_step)
         )
-        par[kernel.P_NODE_SPACING] = sector / nodes
-        par[kernel.P_NODES_PER_RAD] = nodes / sector
-        par[kernel.P_EARLY_TOL] = opts.early_stop_tolerance
-        par[kernel.P_ITER_TOL] = opts.iteration_tolerance
-        opt = np.zeros(kernel.N_OPT, dtype=np.int64)
-        opt[kernel.O_STEPS] = opts.n_steps
-        opt[kernel.O_LAW] = self.law.code
-        opt[kernel.O_INTEGRATOR] = INTEGRATORS.index(opts.integrator)
-        opt[kernel.O_DEPTH] = DEPTH_FORMULATIONS.index(opts.depth_of_cut)
-        opt[kernel.O_WINDOW] = int(round(opts.window / opts.dt))
-        opt[kernel.O_EARLY] = int(opts.early_stop)
-        opt[kernel.O_MAX_ITER] = opts.max_iterations
-        opt[kernel.O_CHECK] = max(1, int(round(opts.check_interval / opts.dt)))
+        par[layout.P_NODE_SPACING] = sector / nodes
+        par[layout.P_NODES_PER_RAD] = nodes / sector
+        par[layout.P_EARLY_TOL] = opts.early_stop_tolerance
+        par[layout.P_ITER_TOL] = opts.iteration_tolerance
+        opt = np.zeros(layout.N_OPT, dtype=np.int64)
+        opt[layout.O_STEPS] = opts.n_steps
+        opt[layout.O_WINDOW] = int(round(opts.window / opts.dt))
+        opt[layout.O_EARLY] = int(opts.early_stop)
+        opt[layout.O_MAX_ITER] = opts.max_iterations
+        opt[layout.O_CHECK] = max(1, int(round(opts.check_interval / opts.dt)))
         return par, opt, nodes, steady
+
+    def _arguments(self, par, opt, metrics):
+        return (
+            par,
+            opt,
+            self._law_par,
+            self._rows,
+            self._phases,
+            self._pos,
+            self._vel,
+            self._ang,
+            self._spd,
+            self._dep,
+            self._wob,
+            self._tob,
+            self._flags,
+            self._surface,
+            metrics,
+        )
+
+    def compile(self, announce=None) -> bool:
+        """Load the kernel from numba's cache or compile it; True if it was compiled.
+
+        ``announce(message)`` is called before a compilation (the first run of a
+        configuration on a machine), so that a user knows what the wait is.
+        """
+        par, opt, _, _ = self._pack(1.0, 1.0)
+        metrics = np.zeros(N_METRICS)
+        seconds, compiled = compile_kernel(
+            self._kernel, self._arguments(par, opt, metrics), announce
+        )
+        self.compile_seconds += seconds
+        return compiled
 
     def run(self, omega0: float, nu: float) -> PointResult:
         """Simulate one point; a numerical failure is returned as a status, never raised."""
@@ -254,33 +259,23 @@ class Simulator:
         par, opt, nodes, steady = self._pack(float(omega0), float(nu))
         if self._surface.shape[0] != nodes:
             self._surface = np.empty(nodes)
-        metrics = np.zeros(kernel.N_METRICS)
+        metrics = np.zeros(N_METRICS)
+        arguments = self._arguments(par, opt, metrics)
+        if not self._kernel.overloads:
+            self.compile()
         start = time.perf_counter()
         with np.errstate(all="ignore"):
-            status = kernel._simulate(
-                par,
-                opt,
-                self._rows,
-                self._progress,
-                self._pos,
-                self._vel,
-                self._ang,
-                self._spd,
-                self._dep,
-                self._flags,
-                self._surface,
-                metrics,
-            )
+            status = self._kernel(*arguments)
         self.kernel_seconds += time.perf_counter() - start
-        if status != kernel.OK:
-            metrics[kernel.M_STEPS + 2 :] = np.nan
-        self._last = (float(omega0), float(nu), steady, int(metrics[kernel.M_STEPS]))
+        if status != layout.OK:
+            metrics[layout.M_STEPS + 2 :] = np.nan
+            metrics[layout.M_D0] = steady.depth_of_cut
+        self._last = (float(omega0), float(nu), steady, int(metrics[layout.M_STEPS]))
         label = classify(
             status,
             metrics,
             self.options.stationary_tolerance,
             self.options.bounce_tolerance,
-            steady.depth_of_cut,
         )
         return PointResult(label=label, status=int(status), metrics=metrics)
 
@@ -288,44 +283,32 @@ class Simulator:
         """Time series of the last run, every ``every``-th step, as a Dataset with units."""
         if self._last is None:
             raise RuntimeError("no run yet: call run() first")
-        _, _, steady, n_end = self._last
-        ds, dt = self.drillstring, self.options.dt
+        _, _, _, n_end = self._last
+        dt = self.options.dt
         sl = slice(0, n_end + 1)
         t = np.arange(n_end + 1) * dt
-        pos, vel, ang, spd = (a[sl].copy() for a in (self._pos, self._vel, self._ang, self._spd))
-        # bit-rock forces from the equations of motion, so that the set-valued reactions
-        # in stick and rest are included:
-        #   W = W0 − M Ü − C_a U̇ − K_a (U − V0 t),   T = −(I Φ̈ + C_t Φ̇ + K_t (Φ − Ω0 t))
-        acc_u = np.gradient(vel, dt) if vel.size > 1 else np.zeros_like(vel)
-        acc_phi = np.gradient(spd, dt) if spd.size > 1 else np.zeros_like(spd)
-        weight = (
-            steady.weight_on_bit
-            - ds.mass * acc_u
-            - ds.axial_damping * vel
-            - ds.axial_stiffness * (pos - steady.feed_velocity * t)
-        )
-        torque = -(
-            ds.inertia * acc_phi
-            + ds.torsional_damping * spd
-            + ds.torsional_stiffness * (ang - steady.rotation_speed * t)
-        )
         flags = self._flags[sl]
         variables = {
-            "rotation_speed": (spd, "rad/s", "bit rotation speed Φ̇"),
-            "axial_velocity": (vel, "m/s", "bit axial velocity U̇"),
-            "depth_of_cut": (self._dep[sl].copy(), "m", "depth of cut per revolution d"),
-            "bit_angle": (ang, "rad", "bit angle Φ"),
-            "bit_position": (pos, "m", "bit axial position U"),
-            "weight_on_bit": (weight, "N", "bit-rock axial force"),
-            "torque_on_bit": (torque, "N m", "bit-rock torque"),
-            "stuck": ((flags & kernel.F_STICK) > 0, "1", "bit torsionally stuck"),
-            "resting": ((flags & kernel.F_REST) > 0, "1", "bit axially at rest"),
-            "off_bottom": ((flags & kernel.F_LOOSE) > 0, "1", "bit out of contact (d <= 0)"),
+            "rotation_speed": (self._spd, "rad/s", "bit rotation speed Φ̇"),
+            "axial_velocity": (self._vel, "m/s", "bit axial velocity U̇"),
+            "depth_of_cut": (self._dep, "m", "depth of cut per revolution d"),
+            "bit_angle": (self._ang, "rad", "bit angle Φ"),
+            "bit_position": (self._pos, "m", "bit axial position U"),
+            # the forces the kernel used, the set-valued reactions in stick and rest
+            # included (from eqs. 7-8 at each step's end accelerations)
+            "weight_on_bit": (self._wob, "N", "bit-rock axial force"),
+            "torque_on_bit": (self._tob, "N m", "bit-rock torque"),
         }
         data = {
-            name: ("time", values[::every], {"units": unit, "long_name": long})
+            name: ("time", values[sl][::every].copy(), {"units": unit, "long_name": long})
             for name, (values, unit, long) in variables.items()
         }
+        for name, flag, long in (
+            ("stuck", layout.F_STICK, "bit torsionally stuck"),
+            ("resting", layout.F_REST, "bit axially at rest"),
+            ("off_bottom", layout.F_LOOSE, "bit out of contact (d <= 0)"),
+        ):
+            data[name] = ("time", ((flags & flag) > 0)[::every], {"units": "1", "long_name": long})
         return xr.Dataset(
             data, coords={"time": ("time", t[::every], {"units": "s", "long_name": "time"})}
         )
@@ -352,8 +335,8 @@ def simulate(
     """Simulate one point of the plane and return its time series.
 
     ``options`` are fields of ``SolverOptions`` (dt, duration, window, integrator,
-    depth_of_cut, kick, ...) and of ``BitRockLaw`` (n_rows, crushing_angle,
-    sawtooth_peak, sawtooth). The Dataset's attrs hold the label name and code, the
+    depth_of_cut, kick, ...) and of the law ``model`` (improved: n_rows, crushing_angle,
+    sawtooth_peak, sawtooth); ``model`` is a law's name or a law object. The Dataset's attrs hold the label name and code, the
     kernel status and every window metric.
     """
     check_integer("every", every, lower=1)
@@ -366,8 +349,8 @@ def simulate(
         {
             "label": result.label_name,
             "label_code": result.label,
-            "status": kernel.STATUS_NAMES[result.status],
-            "model": model,
+            "status": STATUS_NAMES[result.status],
+            "model": law.name,
             "omega0": float(omega0),
             "nu": float(nu),
             "rotation_speed_top": rotation_speed,
@@ -376,7 +359,7 @@ def simulate(
                 f"solver_{k}": (int(v) if isinstance(v, bool) else v)
                 for k, v in asdict(solver).items()
             },
-            **{f"bitrock_{k}": v for k, v in asdict(law).items()},
+            **{f"model_{k}": v for k, v in law.options().items()},
             **result.as_dict(),
             "metric_units": "; ".join(f"{k} [{u}]" for k, u in METRIC_UNITS.items()),
         }

@@ -47,7 +47,7 @@ def open_map(path: str | os.PathLike) -> xr.Dataset:
 
 # ---- tiles of a sweep ------------------------------------------------------------------
 
-TILE_ARRAYS = ("indices", "labels", "statuses", "metrics")
+TILE_ARRAYS = ("indices", "statuses", "metrics")  # labels are decided when a map is built
 
 
 UNKNOWN_HOST = "unknown"  # the compute host of a tile saved before tiles recorded it
@@ -80,14 +80,14 @@ def check_host(host: str) -> str:
 
 
 def save_tile(
-    run_dir: Path, fingerprint: str, indices, labels, statuses, metrics, host: str | None = None
+    run_dir: Path, fingerprint: str, indices, statuses, metrics, host: str | None = None
 ) -> Path:
     """Save one finished tile atomically (temporary file, fsync, rename), with a checksum.
 
     ``host`` names the processor and compiler that computed it (``sweep.compute_host``),
     with a checksum of its own over it and the arrays' checksum.
     """
-    arrays = {"indices": indices, "labels": labels, "statuses": statuses, "metrics": metrics}
+    arrays = {"indices": indices, "statuses": statuses, "metrics": metrics}
     name = hashlib.sha256(np.ascontiguousarray(indices).tobytes()).hexdigest()[:16]
     target = Path(run_dir) / f"tile-{name}.npz"
     handle, tmp_name = tempfile.mkstemp(prefix=".tile-", suffix=".tmp", dir=run_dir)
@@ -119,12 +119,11 @@ def save_tile(
 def load_tiles(run_dir: Path, fingerprint: str, n_points: int, n_metrics: int) -> dict:
     """Merge every valid saved tile of ``run_dir``; a damaged or foreign tile is set aside.
 
-    Returns arrays ``labels`` (int8), ``statuses`` (int8), ``metrics`` (float64,
+    Returns arrays ``statuses`` (int8), ``metrics`` (float64,
     (n_points, n_metrics)), ``done`` (bool) and ``hosts`` (str: the compute host of
     each point's tile, ``""`` where none is done) over the flattened grid.
     """
     merged = {
-        "labels": np.full(n_points, -1, dtype=np.int8),
         "statuses": np.full(n_points, -1, dtype=np.int8),
         "metrics": np.full((n_points, n_metrics), np.nan),
         "done": np.zeros(n_points, dtype=bool),
@@ -161,7 +160,6 @@ def load_tiles(run_dir: Path, fingerprint: str, n_points: int, n_metrics: int) -
             )
             continue
         idx = arrays["indices"]
-        merged["labels"][idx] = arrays["labels"]
         merged["statuses"][idx] = arrays["statuses"]
         merged["metrics"][idx] = arrays["metrics"]
         merged["done"][idx] = True

@@ -19,6 +19,7 @@ import hashlib
 import json
 import math
 import signal
+import sys
 import tempfile
 import threading
 import time
@@ -32,10 +33,10 @@ import numpy as np
 from joblib import Parallel, delayed, parallel_config
 from omegaconf import DictConfig, OmegaConf
 
-from . import __version__, kernel
-from .bitrock import BitRockLaw
+from . import __version__
 from .config import drillstring_from_config, section
-from .labels import LABEL_NAMES
+from .laws import BitRockLaw, make_law
+from .outputs import LABEL_NAMES, N_METRICS
 from .parameters import DrillString
 from .solver import Simulator, SolverOptions
 from .storage import UNKNOWN_HOST, load_tiles, save_tile
@@ -43,25 +44,39 @@ from .validation import ParameterError, check_choice, check_integer, check_real
 
 BACKENDS = ("loky", "dask")
 # the sources of the numerics: a change in any of them gives new run directories, so
-# that tiles computed by an older kernel are never resumed into a map of a newer one
+# that tiles computed by an older kernel are never resumed into a map of a newer one.
+# The label rules (labels.py) are not among them: labels are decided from the stored
+# metrics when a map is built, so a change of a rule relabels saved tiles
 NUMERICS_SOURCES = (
-    "kernel.py",
-    "depth_of_cut.py",
-    "bitrock.py",
+    "numerics/*.py",
+    "laws/*.py",
     "solver.py",
-    "stationary.py",
-    "labels.py",
+    "outputs.py",
     "parameters.py",
     "plane.py",
 )
+# solver options that only the labels read: not part of the fingerprint
+CLASSIFICATION_OPTIONS = ("stationary_tolerance", "bounce_tolerance")
 
 
 def numerics_digest() -> str:
     """SHA-256 of the numerics' source files as they are on disk now."""
     digest = hashlib.sha256()
-    for name in NUMERICS_SOURCES:
-        digest.update((Path(__file__).parent / name).read_bytes())
+    root = Path(__file__).parent
+    for pattern in NUMERICS_SOURCES:
+        for path in sorted(root.glob(pattern)):
+            digest.update(str(path.relative_to(root)).encode() + path.read_bytes())
     return digest.hexdigest()
+
+
+def _law_source_digest(law: BitRockLaw) -> str:
+    """Digest of the module that defines ``law`` (a law from outside the package)."""
+    import inspect
+
+    try:
+        return hashlib.sha256(inspect.getsource(inspect.getmodule(type(law))).encode()).hexdigest()
+    except (OSError, TypeError):
+        return "unknown"
 
 
 # taken once, at import: the digest of the code this process runs. Read again at every
@@ -79,15 +94,20 @@ class Physics:
 
     def fingerprint(self, omega0: np.ndarray, nu: np.ndarray) -> str:
         """SHA-256 of the physics and the grid, in canonical JSON."""
+        solver = dataclasses.asdict(self.solver)
+        for name in CLASSIFICATION_OPTIONS:
+            solver.pop(name)
         payload = {
             "drillstring": dataclasses.asdict(self.drillstring),
-            "law": dataclasses.asdict(self.law),
-            "solver": dataclasses.asdict(self.solver),
+            "law": {"name": self.law.name, **self.law.options()},
+            "solver": solver,
             "omega0": [float(x).hex() for x in omega0],
             "nu": [float(x).hex() for x in nu],
-            "kernel_metrics": kernel.N_METRICS,
+            "kernel_metrics": N_METRICS,
             "numerics": NUMERICS_DIGEST,
         }
+        if not type(self.law).__module__.startswith("drillsweep."):
+            payload["law_source"] = _law_source_digest(self.law)
         text = json.dumps(payload, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()
 
@@ -145,7 +165,7 @@ def sweep_spec(cfg: DictConfig) -> SweepSpec:
     """Validate a composed config whole and turn it into a ``SweepSpec``."""
     drillstring = drillstring_from_config(cfg.drillstring)
     model = section(cfg, "model")
-    law = BitRockLaw(model=model.pop("name"), **model)
+    law = make_law(model.pop("name"), **model)
     solver = SolverOptions(**section(cfg, "solver"))
     grid = section(cfg, "grid")
     omega0 = _grid_axis("omega0", grid["omega0_min"], grid["omega0_max"], grid["n_omega0"])
@@ -211,19 +231,34 @@ def compute_host() -> str:
 def run_tile(physics: Physics, omega0: np.ndarray, nu: np.ndarray, indices: np.ndarray):
     """Simulate the points of one tile.
 
-    Returns (indices, labels, statuses, metrics, seconds, host). Runs in a worker
-    process. A numerical failure is a point's status, never an exception. ``seconds``
-    is the time spent inside the compiled kernel, for the share of time the sweep
-    spends outside it; ``host`` is the worker's ``compute_host()``.
+    Returns (indices, statuses, metrics, seconds, host). Runs in a worker process. A
+    numerical failure is a point's status, never an exception; the labels are decided
+    from the metrics when the map is built. ``seconds`` is the time spent inside the
+    compiled kernel, for the share of time the sweep spends outside it; ``host`` is the
+    worker's ``compute_host()``.
     """
     simulator = Simulator(physics.drillstring, physics.law, physics.solver)
-    labels = np.empty(indices.size, dtype=np.int8)
     statuses = np.empty(indices.size, dtype=np.int8)
-    metrics = np.empty((indices.size, kernel.N_METRICS))
+    metrics = np.empty((indices.size, N_METRICS))
     for k, (w, v) in enumerate(zip(omega0[indices], nu[indices], strict=True)):
         result = simulator.run(float(w), float(v))
-        labels[k], statuses[k], metrics[k] = result.label, result.status, result.metrics
-    return indices, labels, statuses, metrics, simulator.kernel_seconds, compute_host()
+        statuses[k], metrics[k] = result.status, result.metrics
+    return indices, statuses, metrics, simulator.kernel_seconds, compute_host()
+
+
+def _announce(message: str) -> None:
+    print(f"drillsweep: {message} ...", file=sys.stderr, flush=True)
+
+
+def prepare_kernel(physics: Physics, announce=None) -> float:
+    """Load or compile the kernel once here, before the workers start.
+
+    The workers then load it from numba's cache instead of each compiling the same
+    code at once. Returns the seconds it took.
+    """
+    simulator = Simulator(physics.drillstring, physics.law, physics.solver)
+    simulator.compile(announce)
+    return simulator.compile_seconds
 
 
 @dataclass
@@ -363,11 +398,13 @@ def execute(
     for message in _previous_configurations(spec):
         warnings.warn(message, stacklevel=2)
     (spec.run_dir / "config.yaml").write_text(spec.config_yaml)
-    saved = load_tiles(spec.run_dir, spec.fingerprint, spec.n_points, kernel.N_METRICS)
+    saved = load_tiles(spec.run_dir, spec.fingerprint, spec.n_points, N_METRICS)
     initially_done = int(saved["done"].sum())
     omega0, nu = spec.flat_points()
     computed_tiles = 0
     kernel_seconds = 0.0
+    if not saved["done"].all():
+        prepare_kernel(spec.physics, announce=_announce if spec.progress else None)
     from tqdm import tqdm
 
     bar = tqdm(
@@ -391,16 +428,15 @@ def execute(
                         for result in jobs(
                             delayed(task)(spec.physics, omega0, nu, tile) for tile in tiles
                         ):
-                            if len(result) != 6:
+                            if len(result) != 5:
                                 raise SweepError(
                                     "a worker returned a tile in another format: it runs "
                                     "another version of drillsweep than this process "
                                     f"({__version__}); give every worker the same one"
                                 )
-                            indices, labels, statuses, metrics, seconds, host = result
-                            _save(spec, indices, labels, statuses, metrics, host)
+                            indices, statuses, metrics, seconds, host = result
+                            _save(spec, indices, statuses, metrics, host)
                             saved["hosts"][indices] = host
-                            saved["labels"][indices] = labels
                             saved["statuses"][indices] = statuses
                             saved["metrics"][indices] = metrics
                             saved["done"][indices] = True
@@ -426,7 +462,10 @@ def execute(
     finally:
         bar.close()
     _warn_of_mixed_hosts(spec, saved)
-    counts = np.bincount(saved["labels"].astype(np.int64), minlength=len(LABEL_NAMES))
+    from .maps import label_points
+
+    labels = label_points(spec, saved)
+    counts = np.bincount(labels.astype(np.int64), minlength=len(LABEL_NAMES))
     summary = SweepSummary(
         computed_points=int(spec.n_points - initially_done),
         reused_points=initially_done,
@@ -458,9 +497,9 @@ def _warn_of_mixed_hosts(spec: SweepSpec, saved: dict) -> None:
         )
 
 
-def _save(spec: SweepSpec, indices, labels, statuses, metrics, host) -> None:
+def _save(spec: SweepSpec, indices, statuses, metrics, host) -> None:
     try:
-        save_tile(spec.run_dir, spec.fingerprint, indices, labels, statuses, metrics, host)
+        save_tile(spec.run_dir, spec.fingerprint, indices, statuses, metrics, host)
     except OSError as error:
         raise SweepError(
             f"cannot save a finished tile in {spec.run_dir}: {error}. Every tile saved "

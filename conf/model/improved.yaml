@@ -1,6 +1,6 @@
 # Improved model: each cutter row's cutting force times the sawtooth of eq. 17.
 defaults:
-  - model_schema
+  - improved_schema
 
 name: improved
 n_rows: 6               # cutter rows, evenly spaced from the axis to the gauge (not in the paper)

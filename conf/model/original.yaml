@@ -1,5 +1,5 @@
 # Original model (Nandakumar & Wiercigroch 2013): cutting forces of eq. 2.
 defaults:
-  - model_schema
+  - original_schema
 
 name: original

@@ -1,0 +1,218 @@
+"""The improved bit-rock law: cutter rows whose cutting forces carry a sawtooth (eqs. 13-17).
+
+The bit face is split into K cutter rows at radii 0 = a_0 < a_1 < ... < a_K = a (evenly
+spaced by default); row k cuts T_ck = (a_k² − a_{k−1}²) ε d S_ck / 2 and
+W_ck = ξ ε (a_k − a_{k−1}) d S_ck, and S_ck is a sawtooth in the bit angle: it rises
+linearly from 0 to 1 while the bit turns through Δα_k = 4 d / ((a_k + a_{k−1}) tan(ψ/2))
+(eqs. 15-17), then a chip breaks and it restarts. Friction and switching are those of
+eqs. 3 and 7-8, as in the original law (``original.py``).
+
+Reading of the paper (docs/model.md): eq. 17 is implemented, not eq. 18 (which does not
+follow from eqs. 13-14 with eq. 17). Its mean is 1/2, so it halves the mean cutting
+force; ``sawtooth_peak = 2`` gives the mean-preserving variant. ``sawtooth = "unity"``
+sets S ≡ 1 and goes through the same rows, their integrals and phases: it must
+reproduce the original law to rounding, an invariant the tests check.
+
+The sawtooth is far faster than any time step the string needs (Δα_k is a few
+milliradians at d ≈ 0.2 mm): the kernel therefore uses the exact average of S_ck over
+the angle the bit turns in each step, so the result converges as the step shrinks
+instead of aliasing.
+
+Stationary state: as today's kernel, the run starts from the stationary state of eq. 2
+(``OriginalLaw.stationary``), not from the balance of the sawtooth's mean force; that
+reading is what the maps of this version are computed with.
+"""
+
+import math
+import types
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from ..parameters import DrillString
+from ..validation import check_choice, check_integer, check_real
+from . import original
+from .base import BitRockLaw
+
+SAWTOOTH_SHAPES = ("sawtooth", "unity")
+L_PEAK = original.N_LAW_PAR  # peak of S_ck, after the constants of eqs. 2-3
+N_LAW_PAR = L_PEAK + 1
+
+
+@njit(inline="always", error_model="numpy")
+def sawtooth_integral(progress, advance):
+    """Twice the integral of frac(x) for x from ``progress`` (in [0, 1)) to ``progress + advance``.
+
+    Uses 2 ∫_0^X frac(x) dx = floor(X) + frac(X)², with frac² − progress² factored, which
+    keeps the rounding error of a small advance inside one chip near ulp, so that the
+    mean (this divided by 2 × advance) errs by about ulp / advance.
+    """
+    end = progress + advance
+    whole = np.floor(end)  # a float: no round trip through an integer
+    frac = end - whole
+    return whole + (frac - progress) * (frac + progress)
+
+
+@njit(inline="always", error_model="numpy")
+def sawtooth_value(progress):
+    """S at phase ``progress``: frac(x) is the phase itself."""
+    return progress
+
+
+@njit(inline="always", error_model="numpy")
+def unity_integral(progress, advance):
+    """Twice the integral of S ≡ 1 over an advance: 2 × advance."""
+    return 2.0 * advance
+
+
+@njit(inline="always", error_model="numpy")
+def unity_value(progress):
+    """S ≡ 1."""
+    return 1.0
+
+
+def _row_parts(integral, value, step_averaged):
+    """The kernel functions of the rows for a sawtooth shape (integral and value of S)."""
+
+    @njit(inline="always", error_model="numpy")
+    def factors(lp, rows, phases, turned, depth):
+        """Row-averaged factors (torque, weight) over a step that turned ``turned`` rad.
+
+        ``phases`` (2, K): row 0 holds each cutter row's phase at the start of the step,
+        in [0, 1); row 1 is scratch space for the rows' integrals. A step that turns
+        backward or is out of contact advances no row, and so does a step whose advance
+        is below 1e-12 chips in some row (the factor is then S at the start).
+
+        Row k advances by A_k = (turned / d) · rows[3, k] chips, and its mean S is its
+        integral divided by A_k. The torque factor Σ_k rows[0, k] · mean_k is therefore
+        (d / turned) · Σ_k rows[4, k] · (2 × integral_k): one reciprocal for all rows.
+        The integrals are computed in a loop of their own, with no sum carried from row
+        to row, and the sums follow in row order; split so, the step measured 5-8 %
+        faster than with the sums inside the rows' loop.
+        """
+        peak = lp[L_PEAK]
+        n_rows = rows.shape[1]
+        scale = turned * (1.0 / depth)
+        if not (turned > 0.0 and depth > 0.0 and scale * rows[6, 0] > 1e-12):
+            torque = 0.0
+            weight = 0.0
+            for k in range(n_rows):
+                torque += rows[0, k] * value(phases[0, k])
+                weight += rows[1, k] * value(phases[0, k])
+            return peak * torque, peak * weight
+        for k in range(n_rows):
+            phases[1, k] = integral(phases[0, k], scale * rows[3, k])
+        torque = 0.0
+        weight = 0.0
+        for k in range(n_rows):
+            torque += rows[4, k] * phases[1, k]
+            weight += rows[5, k] * phases[1, k]
+        inv_scale = peak * (depth / turned)
+        return inv_scale * torque, inv_scale * weight
+
+    return types.SimpleNamespace(
+        switching=original.switching,
+        bit_forces=original.bit_forces,
+        holding_limits=original.holding_limits,
+        cutting_per_depth=original.cutting_per_depth,
+        factors=factors,
+        advance=advance,
+        STEP_AVERAGED=step_averaged,
+    )
+
+
+@njit(inline="always", error_model="numpy")
+def advance(lp, rows, phases, turned, depth):
+    """Move each row's phase (``phases[0]``) on by the angle turned forward in an accepted step."""
+    if turned <= 0.0 or depth <= 0.0:
+        return
+    scale = turned * (1.0 / depth)
+    for k in range(rows.shape[1]):
+        x = phases[0, k] + scale * rows[3, k]
+        phases[0, k] = x - np.floor(x)
+
+
+# the sawtooth's factors depend on the angle turned in the step, so the implicit step
+# predicts that angle before its first look-up (STEP_AVERAGED); with S ≡ 1 they do not,
+# and the step takes the original law's path through the iteration, so that the two can
+# be compared to rounding
+SAWTOOTH_PARTS = _row_parts(sawtooth_integral, sawtooth_value, True)
+UNITY_PARTS = _row_parts(unity_integral, unity_value, False)
+
+
+@dataclass(frozen=True)
+class ImprovedLaw(BitRockLaw):
+    """Eqs. 13-17: ``n_rows`` cutter rows with the sawtooth of eq. 17."""
+
+    n_rows: int = 6  # number of cutter rows K (not given by the paper)
+    crushing_angle: float = 135.0  # rock crushing angle ψ [deg]
+    sawtooth_peak: float = 1.0  # peak of S_ck [1]; 2 keeps the mean cutting force
+    sawtooth: str = "sawtooth"  # "unity": S ≡ 1, for the invariant check
+
+    name = "improved"
+
+    def __post_init__(self) -> None:
+        check_integer("model.n_rows", self.n_rows, lower=1, upper=1000)
+        check_real(
+            "model.crushing_angle",
+            self.crushing_angle,
+            lower=0.0,
+            upper=180.0,
+            lower_open=True,
+            upper_open=True,
+            unit="deg",
+        )
+        check_real("model.sawtooth_peak", self.sawtooth_peak, lower=0.0, lower_open=True)
+        check_choice("model.sawtooth", self.sawtooth, SAWTOOTH_SHAPES)
+
+    @property
+    def parts(self):
+        return SAWTOOTH_PARTS if self.sawtooth == "sawtooth" else UNITY_PARTS
+
+    def kernel_key(self) -> str:
+        return f"{self.name}-{self.sawtooth}"
+
+    def row_radii(self, drillstring: DrillString) -> np.ndarray:
+        """Radii a_0 = 0 < a_1 < ... < a_K = a of the evenly spaced rows [m], shape (K+1,)."""
+        return np.linspace(0.0, drillstring.bit_radius, self.n_rows + 1)
+
+    def row_tables(self, drillstring: DrillString) -> np.ndarray:
+        """Per-row constants for the kernel, float64 array of shape (7, K).
+
+        Row 0: torque weight (a_k² − a_{k−1}²)/a²; row 1: weight-on-bit weight
+        (a_k − a_{k−1})/a; row 2: chip angle per unit depth, Δα_k / d
+        = 4 / ((a_k + a_{k−1}) tan(ψ/2)) [rad/m]; row 3: its reciprocal [m/rad];
+        rows 4 and 5: half the products of rows 0 and 1 with row 2 [rad/m], the weights
+        with which ``factors`` sums the rows' integrals; row 6: the smallest value of
+        row 3, in every column [m/rad]. Each is computed once, so that the kernel
+        multiplies where it would otherwise divide, once per row and step. The weights
+        of rows 0 and 1 each sum to one, so with S ≡ 1 the rows add up to eq. 2.
+        """
+        radii = self.row_radii(drillstring)
+        a = drillstring.bit_radius
+        tables = np.empty((7, self.n_rows))
+        tables[0] = np.diff(radii**2) / a**2
+        tables[1] = np.diff(radii) / a
+        half_angle = math.radians(self.crushing_angle) / 2.0
+        tables[2] = 4.0 / ((radii[1:] + radii[:-1]) * math.tan(half_angle))
+        tables[3] = 1.0 / tables[2]
+        tables[4] = 0.5 * tables[0] * tables[2]
+        tables[5] = 0.5 * tables[1] * tables[2]
+        tables[6] = tables[3].min()
+        return tables
+
+    def kernel_parameters(self, drillstring: DrillString):
+        lp = original.law_parameters(drillstring, N_LAW_PAR)
+        lp[L_PEAK] = self.sawtooth_peak
+        return lp, self.row_tables(drillstring)
+
+    def stationary(self, drillstring: DrillString, rotation_speed: float, feed_velocity: float):
+        """The stationary state of eq. 2 (see the module docstring)."""
+        return original.OriginalLaw().stationary(drillstring, rotation_speed, feed_velocity)
+
+    def feed_from_weight_on_bit(self, drillstring, weight_on_bit, rotation_speed):
+        """The inverse of the weight-on-bit relation of ``stationary``: eq. 10."""
+        return original.OriginalLaw().feed_from_weight_on_bit(
+            drillstring, weight_on_bit, rotation_speed
+        )

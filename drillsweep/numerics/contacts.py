@@ -1,0 +1,88 @@
+"""Torsional stick and axial rest: the set-valued contact laws, resolved at step ends.
+
+Reading of the paper (docs/model.md, reading 4):
+
+* Torsional stick is a mode, not a chattering sign function: when Φ̇ changes sign in
+  contact and the driving torque K_t (Ω0 t − Φ) lies within the resisting torque
+  [−T_f, T_c + T_f], the bit stops (Φ̇ = 0) and stays until the driving torque leaves
+  that interval; otherwise it rotates backward, resisted by friction.
+* Axial rest: when U̇ changes sign in contact the wear-flat force W_f H(U̇) takes the
+  value in [0, W_f] that holds the bit; the bit stays until the net force leaves that
+  interval. While the bit is torsionally stuck it cannot penetrate (any downward force
+  is carried by the rock); it may lift off.
+
+A velocity that crosses zero inside a step is set to zero at the interpolated crossing
+position, which is first order at the event and leaves the order of the integrator in
+smooth phases intact. What the rock can resist comes from the law
+(``holding_limits``), passed in as ``limits``.
+"""
+
+from numba import njit
+
+from .layout import P_CA, P_DT, P_KA, P_KT, P_OMEGA0, P_V0, P_W0
+
+
+@njit(inline="always", error_model="numpy")
+def _static_balance(par, t, u, phi, v, d, limits, stick):
+    """Driving torque, torque capacities and axial force on a bit at rest.
+
+    Returns (driving torque, forward and backward torque capacity, axial force without
+    the wear-flat term).
+    """
+    contact = d > 0.0
+    drive = -par[P_KT] * (phi - par[P_OMEGA0] * t)
+    cap_fwd = 0.0
+    cap_bwd = 0.0
+    if contact:
+        cap_fwd = limits[0]
+        cap_bwd = limits[1]
+    axial = par[P_W0] - par[P_CA] * v - par[P_KA] * (u - par[P_V0] * t)
+    if contact and not stick:
+        axial -= limits[2]
+    return drive, cap_fwd, cap_bwd, axial
+
+
+@njit(inline="always", error_model="numpy")
+def resolve(par, limits, t1, u0, v0, p0, w0, u1, v1, p1, w1, d1, stick, rest):
+    """Enter or leave stick and rest at the end of a step.
+
+    ``limits`` = (forward torque capacity, backward, cutting weight, wear-flat weight
+    limit) at the end state. Returns (u1, v1, p1, w1, stick, rest, changed).
+    """
+    dt = par[P_DT]
+    changed = False
+
+    # ---- torsional stick: enter at a sign change of Φ̇ in contact, leave on slip
+    turns = w0 != w1 and (w0 > 0.0 >= w1 or w0 < 0.0 <= w1)
+    if stick or (turns and d1 > 0.0):
+        drive, cap_fwd, cap_bwd, axial = _static_balance(par, t1, u1, p1, v1, d1, limits, stick)
+        if stick:
+            if drive > cap_fwd or drive < -cap_bwd:
+                stick = False
+                changed = True
+        elif -cap_bwd <= drive <= cap_fwd:
+            frac = w0 / (w0 - w1)
+            p1 = p0 + 0.5 * frac * dt * w0
+            w1 = 0.0
+            stick = True
+            changed = True
+    if stick and v1 > 0.0:  # no penetration without rotation
+        v1 = 0.0
+        rest = True
+        changed = True
+
+    # ---- axial rest on the wear flats (or on the rock while stuck)
+    reverses = v0 != v1 and (v0 > 0.0 >= v1 or v0 < 0.0 <= v1)
+    if rest or (reverses and d1 > 0.0):
+        drive, cap_fwd, cap_bwd, axial = _static_balance(par, t1, u1, p1, 0.0, d1, limits, stick)
+        if rest:
+            if d1 <= 0.0 or axial < 0.0 or (not stick and axial > limits[3]):
+                rest = False
+                changed = True
+        elif axial >= 0.0 and (stick or axial <= limits[3]):
+            frac = v0 / (v0 - v1)
+            u1 = u0 + 0.5 * frac * dt * v0
+            v1 = 0.0
+            rest = True
+            changed = True
+    return u1, v1, p1, w1, stick, rest, changed

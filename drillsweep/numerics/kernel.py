@@ -1,0 +1,315 @@
+"""The kernel: assembled at compile time from a law, an integrator and a formulation.
+
+``kernel_for(law_parts, "linear_acceleration", "delay", key)`` returns a numba function
+
+    simulate(par, opt, lp, rows, phases, pos, vel, ang, spd, dep, wob, tob, flags,
+             surface, metrics) -> status
+
+that integrates eqs. 7-8 from the kicked uniform-drilling history, writes the histories
+(U, U̇, Φ, Φ̇, d, weight and torque on bit, flags) and the metrics into arrays its caller
+allocated and returns a status code (``layout.py``; names in ``outputs.STATUSES``).
+Validation, configuration and I/O live in ``solver.py``. The law's kernel functions
+(``laws/``), the integrator (``linear_acceleration.py``, ``rk4.py``) and the depth-of-cut
+formulation (``delay.py``, ``surface.py``) are closed over and inlined, so the step loop
+has no branch on any of them, and only the chosen combination is compiled.
+
+Compilation: every part is inlined into the one compiled function (``inline="always"``),
+so its arithmetic does not depend on which other functions happen to be in numba's cache
+(a helper loaded from the cache as object code cannot be inlined by LLVM; one compiled in
+the same process can). The kernel is compiled without numba's reference-counted runtime
+(``_nrt=False``, a flag of numba's ``jit`` that is not part of its documented API): it
+allocates nothing, and with the runtime on, every array handed to a helper in the step
+loop costs atomic reference-count updates. It lets the compiler fuse a multiplication and
+an addition into one instruction with a single rounding (``fastmath={"contract"}``,
+LLVM's ``contract`` flag, and none of the other fast-math licences): that changes results
+by rounding only and took 10-15 % off the improved law's step.
+
+Caching: numba keys its cache of a closure by a pickle of the closed-over values, which
+for compiled functions holds a fresh identifier in every process, so a closure would be
+compiled anew in every process. The kernel's cache entry is keyed instead by the names
+of its parts and a digest of the source of every module they come from (``KeyedCache``),
+so that it is found again by every process on the machine, and never found after a change
+of any of those sources.
+"""
+
+import hashlib
+import math
+import sys
+import time
+from pathlib import Path
+
+from numba import njit
+from numba.core.caching import FunctionCache
+
+from . import contacts, delay, linear_acceleration, rk4, statistics, surface
+from .layout import (
+    DELAY_NOT_FOUND,
+    F_LOOSE,
+    F_REST,
+    F_STICK,
+    M_D0,
+    M_EARLY_STOP,
+    M_EVALUATIONS,
+    M_MAX_LAG,
+    M_STEPS,
+    M_TIME,
+    M_WINDOW,
+    NONFINITE,
+    O_CHECK,
+    O_EARLY,
+    O_MAX_ITER,
+    O_STEPS,
+    O_WINDOW,
+    OK,
+    OUT_OF_RANGE,
+    P_AXIAL_KICK,
+    P_DT,
+    P_EARLY_TOL,
+    P_KA,
+    P_KICK,
+    P_OMEGA0,
+    P_PHI0,
+    P_V0,
+    P_W0,
+)
+from .motion import accelerations, reactions
+from .statistics import CONTRACT, EARLY_STOP_BLOCKS
+
+INTEGRATORS = {module.NAME: module for module in (linear_acceleration, rk4)}
+FORMULATIONS = {module.NAME: module for module in (delay, surface)}
+
+
+class KeyedCache(FunctionCache):
+    """numba's cache of compiled functions, with an index key of our choosing."""
+
+    def __init__(self, py_func, key: str):
+        super().__init__(py_func)
+        self._key = key
+
+    def _index_key(self, sig, codegen):
+        return (sig, codegen.magic_tuple(), self._key)
+
+
+def _assemble(law, integrator, depth):
+    """The kernel's Python function for the parts (law and depth are namespaces)."""
+    switching, bit_forces, factors = law.switching, law.bit_forces, law.factors
+    holding_limits, advance = law.holding_limits, law.advance
+    start_depth, depth_of, commit_depth = depth.start, depth.depth, depth.commit
+    implicit = integrator.IMPLICIT
+    setup, start, step, remember = (
+        integrator.setup,
+        integrator.start,
+        integrator.step,
+        integrator.remember,
+    )
+    start_watch, watch = statistics.start_watch, statistics.watch
+    window_statistics, resolve = statistics.window_statistics, contacts.resolve
+
+    def simulate(par, opt, lp, rows, phases, pos, vel, ang, spd, dep, wob, tob, flags, surface, metrics):  # fmt: skip  # noqa: E501
+        """Integrate from the kicked uniform-drilling history; write histories and metrics.
+
+        Arrays (float64 unless stated): ``par`` (layout.N_PAR,), ``opt`` int64
+        (layout.N_OPT,), ``lp`` the law's constants, ``rows`` (7, K) its row table,
+        ``phases`` (2, K) its phases, ``pos``/``vel``/``ang``/``spd``/``dep``/``wob``/``tob``
+        (n_steps+1,) U, U̇, Φ, Φ̇, d, W, T, ``flags`` int8 (n_steps+1,), ``surface`` (M,),
+        ``metrics`` (N_METRICS,). Returns a status code.
+        """
+        dt = par[P_DT]
+        n_steps = opt[O_STEPS]
+        max_iterations = opt[O_MAX_ITER]
+        early_stop = opt[O_EARLY] != 0
+        omega0 = par[P_OMEGA0]
+        v0 = par[P_V0]
+        d0 = 2.0 * math.pi * v0 / omega0
+        inv_omega0 = 1.0 / omega0
+        inv_d0 = 1.0 / d0
+        u_range = 100.0 * par[P_W0] / par[P_KA] + 1000.0 * d0  # valid |U - V0 t| [m]
+        cst = setup(par, lp)
+        j_lag, lower_node, lower_old = start_depth(par, surface)
+        for k in range(phases.shape[1]):
+            phases[0, k] = 0.0
+
+        # eqs. 21-22: U(0+) = 0, U̇(0+) = V0 (times axial_kick), Φ(0+) = Φ0, Φ̇(0+) = kick Ω0
+        pos[0] = 0.0
+        vel[0] = par[P_AXIAL_KICK] * v0
+        ang[0] = par[P_PHI0]
+        spd[0] = par[P_KICK] * omega0
+        stick = False
+        rest = False
+        d_now, j_lag, lag, _, _, _ = depth_of(
+            par, pos, vel, ang, spd, surface, 0, 0.0, pos[0], vel[0], ang[0], spd[0], dt,
+            j_lag, lower_node, lower_old,
+        )  # fmt: skip
+        dep[0] = d_now
+        flags[0] = 0
+        f_t, f_w = factors(lp, rows, phases, 0.0, d_now)
+        branches = switching(d_now, vel[0], spd[0], False, False)
+        weight, torque = bit_forces(lp, d_now, f_t, f_w, branches)
+        a_u, a_phi = accelerations(
+            par, 0.0, pos[0], vel[0], ang[0], spd[0], weight, torque, False, False
+        )
+        wob[0], tob[0] = reactions(par, 0.0, pos[0], vel[0], ang[0], spd[0], a_u, a_phi)
+        mem = start(cst, a_u, a_phi, d_now, f_t, f_w, branches)
+
+        status = OK
+        n_end = n_steps
+        window = opt[O_WINDOW]
+        check = opt[O_CHECK]
+        watch_state = start_watch(check)
+        events = 0
+        max_lag = 0.0
+        evaluations = 0
+        for i in range(n_steps):
+            t1 = (i + 1) * dt
+            u0_, v0_, p0_, w0_ = pos[i], vel[i], ang[i], spd[i]
+            # ---- the integrator's step, then the contact laws at its end
+            u1, v1, p1, w1, d1, j_new, lag, f_t, f_w, au1, ap1, branches, used = step(
+                par, lp, rows, phases, pos, vel, ang, spd, dep, surface, i, t1, j_lag,
+                lower_node, lower_old, stick, rest, max_iterations, cst, mem,
+            )  # fmt: skip
+            evaluations += used
+            limits = holding_limits(lp, d1, f_t, f_w)
+            u1, v1, p1, w1, stick, rest, changed = resolve(
+                par, limits, t1, u0_, v0_, p0_, w0_, u1, v1, p1, w1, d1, stick, rest
+            )
+            # ---- the accelerations at the settled end of the step
+            if changed or not implicit:
+                if changed:
+                    d1, j_new, lag, _, _, _ = depth_of(
+                        par, pos, vel, ang, spd, surface, i, t1, u1, v1, p1, w1, dt, j_lag,
+                        lower_node, lower_old,
+                    )  # fmt: skip
+                    f_t, f_w = factors(lp, rows, phases, p1 - p0_, dep[i])
+                branches = switching(d1, v1, w1, stick, rest)
+                weight, torque = bit_forces(lp, d1, f_t, f_w, branches)
+                a_u, a_phi = accelerations(par, t1, u1, v1, p1, w1, weight, torque, stick, rest)
+            else:
+                a_u, a_phi = au1, ap1
+            mem = remember(cst, mem, a_u, a_phi, d1, f_t, f_w, branches, changed)
+
+            # ---- validity of the state (the sum is finite only if every term is, or
+            # overflows, far outside the range checked next)
+            if not math.isfinite(u1 + v1 + p1 + w1 + d1):
+                status = NONFINITE
+            elif abs(w1) > 1000.0 * omega0 or abs(u1 - v0 * t1) > u_range:
+                status = OUT_OF_RANGE
+            elif j_new < -10_000_000:
+                status = DELAY_NOT_FOUND
+            if status != OK:
+                n_end = i
+                break
+
+            # ---- commit step i+1
+            pos[i + 1], vel[i + 1], ang[i + 1], spd[i + 1], dep[i + 1] = u1, v1, p1, w1, d1
+            wob[i + 1], tob[i + 1] = reactions(par, t1, u1, v1, p1, w1, a_u, a_phi)
+            flag = 0
+            if stick:
+                flag |= F_STICK
+            if rest:
+                flag |= F_REST
+            if d1 <= 0.0:
+                flag |= F_LOOSE
+            flags[i + 1] = flag
+            if flag & (F_STICK | F_LOOSE) and not flags[i] & (F_STICK | F_LOOSE):
+                events += 1
+            j_lag, lower_node, lower_old, max_lag = commit_depth(
+                par, surface, p0_, u0_, p1, u1, j_new, lag, j_lag, lower_node, lower_old,
+                max_lag,
+            )  # fmt: skip
+            advance(lp, rows, phases, p1 - p0_, dep[i])
+
+            # ---- early stop: the perturbation has died out in both motions
+            deviation = max(abs(w1 - omega0) * inv_omega0, abs(d1 - d0) * inv_d0)
+            watch_state, stop = watch(
+                watch_state, deviation, check, early_stop, events, par[P_EARLY_TOL]
+            )
+            if stop:
+                n_end = i + 1
+                window = EARLY_STOP_BLOCKS * check
+                metrics[M_EARLY_STOP] = 1.0
+                break
+
+        metrics[M_STEPS] = n_end
+        metrics[M_WINDOW] = window * dt
+        metrics[M_TIME] = n_end * dt
+        metrics[M_MAX_LAG] = max_lag
+        metrics[M_EVALUATIONS] = evaluations / max(n_end, 1)
+        metrics[M_D0] = d0
+        if status == OK:
+            window_statistics(par, window, n_end, pos, vel, spd, dep, flags, d0, metrics)
+        return status
+
+    return simulate
+
+
+def _sources_digest(*objects) -> str:
+    """SHA-256 of the source files of the numerics and of the modules of ``objects``."""
+    files = {Path(__file__).with_name(name) for name in _NUMERICS_FILES}
+    for obj in objects:
+        module = sys.modules.get(getattr(obj, "__module__", ""), None)
+        path = getattr(module, "__file__", None)
+        if path:
+            files.add(Path(path))
+    digest = hashlib.sha256()
+    for path in sorted(files):
+        digest.update(str(path.name).encode() + path.read_bytes())
+    return digest.hexdigest()
+
+
+_NUMERICS_FILES = (
+    "kernel.py",
+    "layout.py",
+    "contacts.py",
+    "delay.py",
+    "surface.py",
+    "linear_acceleration.py",
+    "rk4.py",
+    "motion.py",
+    "statistics.py",
+)
+_KERNELS: dict = {}
+
+
+def kernel_for(law_parts, integrator: str, formulation: str, law_key: str):
+    """The compiled (or cached) kernel for one law, integrator and formulation.
+
+    ``law_parts`` is the law's namespace of kernel functions, ``law_key`` names it (see
+    ``BitRockLaw.kernel_key``). Kernels are built once per process and key.
+    """
+    key = (law_key, integrator, formulation, id(law_parts))
+    if key in _KERNELS:
+        return _KERNELS[key]
+    integrator_module = INTEGRATORS[integrator]
+    depth_module = FORMULATIONS[formulation]
+    step_parts = integrator_module.make(law_parts, depth_module)
+    py_func = _assemble(law_parts, step_parts, depth_module)
+    functions = [getattr(law_parts, name) for name in vars(law_parts) if name.isidentifier()]
+    digest = _sources_digest(*(f.py_func for f in functions if hasattr(f, "py_func")))
+    dispatcher = njit(error_model="numpy", _nrt=False, fastmath=CONTRACT)(py_func)
+    dispatcher._cache = KeyedCache(py_func, f"{law_key}/{integrator}/{formulation}/{digest}")
+    _KERNELS[key] = dispatcher
+    return dispatcher
+
+
+def compile_kernel(dispatcher, args, announce=None) -> tuple[float, bool]:
+    """Load the kernel for the types of ``args`` from numba's cache, or compile it.
+
+    ``announce(message)`` is called before a compilation, not before a load. Returns
+    (seconds, whether it was compiled). The steps are those of numba's own
+    ``Dispatcher.compile``, split so that a compilation can be announced.
+    """
+    start = time.perf_counter()
+    signature = tuple(dispatcher.typeof_pyval(arg) for arg in args)
+    if signature in dispatcher.overloads:
+        return 0.0, False
+    cached = dispatcher._cache.load_overload(signature, dispatcher.targetctx)
+    if cached is not None:
+        dispatcher.targetctx.insert_user_function(
+            cached.entry_point, cached.fndesc, [cached.library]
+        )
+        dispatcher.add_overload(cached)
+        return time.perf_counter() - start, False
+    if announce is not None:
+        announce("compiling the kernel for this configuration (first run only)")
+    dispatcher.compile(signature)
+    return time.perf_counter() - start, True

@@ -1,0 +1,56 @@
+"""The arrays a kernel reads and writes: indices of its parameters, flags and metrics.
+
+Parameters travel in the float array ``par`` (the drill string, the stationary state
+and the solver; the bit-rock law's own constants travel in an array of the law's) and
+the integer array ``opt``, indexed by the constants below; the metrics are written at
+the indices of the one table of outputs (``drillsweep/outputs.py``).
+"""
+
+from ..outputs import METRIC_INDEX, N_METRICS, STATUS_NAMES
+
+# ---- float parameters ----------------------------------------------------------------
+P_MASS, P_INERTIA, P_CA, P_CT, P_KA, P_KT = 0, 1, 2, 3, 4, 5
+P_W0, P_V0, P_OMEGA0, P_PHI0, P_BLADES, P_DT, P_KICK = 6, 7, 8, 9, 10, 11, 12
+P_NODE_SPACING, P_EARLY_TOL, P_ITER_TOL, P_AXIAL_KICK = 13, 14, 15, 16
+P_INV_MASS, P_INV_INERTIA, P_NODES_PER_RAD = 17, 18, 19  # 1/M, 1/I, 1/node spacing
+N_PAR = 20
+
+# ---- integer options -------------------------------------------------------------------
+O_STEPS, O_WINDOW, O_EARLY, O_MAX_ITER, O_CHECK = range(5)
+N_OPT = 5
+
+# ---- status codes (names and meanings in outputs.STATUSES) --------------------------------
+OK, NONFINITE, OUT_OF_RANGE, DELAY_NOT_FOUND = range(4)
+assert len(STATUS_NAMES) == 4
+
+# ---- per-step flags ----------------------------------------------------------------------
+F_STICK, F_REST, F_LOOSE = 1, 2, 4
+
+# ---- metrics: indices from the table of outputs --------------------------------------------
+M_STEPS = METRIC_INDEX["steps"]
+M_TIME = METRIC_INDEX["time_end"]
+M_SPEED_MIN = METRIC_INDEX["rotation_speed_min"]
+M_SPEED_MAX = METRIC_INDEX["rotation_speed_max"]
+M_SPEED_MEAN = METRIC_INDEX["rotation_speed_mean"]
+M_VEL_MIN = METRIC_INDEX["axial_velocity_min"]
+M_VEL_MAX = METRIC_INDEX["axial_velocity_max"]
+M_VEL_MEAN = METRIC_INDEX["axial_velocity_mean"]
+M_DEPTH_MIN = METRIC_INDEX["depth_of_cut_min"]
+M_DEPTH_MAX = METRIC_INDEX["depth_of_cut_max"]
+M_DEPTH_MEAN = METRIC_INDEX["depth_of_cut_mean"]
+M_STICK_FRACTION = METRIC_INDEX["stick_fraction"]
+M_REST_FRACTION = METRIC_INDEX["rest_fraction"]
+M_LOOSE_FRACTION = METRIC_INDEX["loose_fraction"]
+M_STICK_EVENTS = METRIC_INDEX["stick_events"]
+M_BOUNCE_EVENTS = METRIC_INDEX["bounce_events"]
+M_DEVIATION_FIRST = METRIC_INDEX["deviation_first_half"]
+M_DEVIATION_SECOND = METRIC_INDEX["deviation_second_half"]
+M_PENETRATION_RATE = METRIC_INDEX["penetration_rate"]
+M_EARLY_STOP = METRIC_INDEX["early_stop"]
+M_BACKWARD_FRACTION = METRIC_INDEX["backward_fraction"]
+M_MAX_LAG = METRIC_INDEX["max_delay"]
+M_EVALUATIONS = METRIC_INDEX["force_evaluations_per_step"]
+M_WINDOW = METRIC_INDEX["window_length"]
+M_D0 = METRIC_INDEX["stationary_depth_of_cut"]
+# every metric has its index here (tests/test_outputs.py checks it)
+KERNEL_METRICS = N_METRICS

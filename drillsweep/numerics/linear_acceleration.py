@@ -1,0 +1,217 @@
+"""The linear acceleration method (the paper's; Newmark β = 1/6, γ = 1/2, second order).
+
+    x₁ = x₀ + h v₀ + h² (a₀/3 + a₁/6),   v₁ = v₀ + h (a₀ + a₁)/2
+
+with a₁ the acceleration at the end of the step. The bit-rock force depends on x₁, v₁
+and the delayed history, so a₁ is found by a quasi-Newton iteration to a tolerance
+(contraction ≈ h² k/(6m)), which keeps the order of the method in smooth phases.
+
+The interface of an integrator (``rk4.py`` has the same): ``make(law, depth)`` returns
+a namespace with ``IMPLICIT`` (whether the step returns its end accelerations),
+``setup(par, lp)`` (constants of a run), ``start(cst, a_u, a_phi, d, f_t, f_w,
+branches)`` (the memory carried from step to step), ``step(...)`` and ``remember(...)``
+(the memory after the contact logic settled the step). ``law`` and ``depth`` are the
+namespaces of kernel functions of a bit-rock law and a depth-of-cut formulation.
+"""
+
+import math
+import types
+
+from numba import njit
+
+from .layout import P_BLADES, P_CA, P_CT, P_DT, P_INERTIA, P_INV_INERTIA, P_INV_MASS
+from .layout import P_ITER_TOL, P_KA, P_KT, P_MASS, P_OMEGA0, P_V0
+from .motion import accelerations
+
+NAME = "linear_acceleration"
+QN_CONTRACTION = 1e-3  # bound on the contraction of the quasi-Newton iteration
+
+
+@njit(inline="always", error_model="numpy")
+def end_state(u_base, v_base, p0, p_turn, w_base, a_u1, a_phi1, sixth_dt2, half_dt):
+    """(U, U̇, Φ, Φ̇) at the end of a step with end accelerations a₁.
+
+    x₁ = [x₀ + h v₀ + h² a₀/3] + (h²/6) a₁ and v₁ = [v₀ + h a₀/2] + (h/2) a₁, the brackets
+    computed once per step (``u_base``, ``v_base``, ``w_base``; for the angle, the turn
+    ``p_turn`` = h Φ̇₀ + h² Φ̈₀/3, added to Φ₀ last, so that the turn keeps its digits).
+    """
+    u1 = u_base + sixth_dt2 * a_u1
+    v1 = v_base + half_dt * a_u1
+    p1 = p0 + (p_turn + sixth_dt2 * a_phi1)
+    w1 = w_base + half_dt * a_phi1
+    return u1, v1, p1, w1
+
+
+def make(law, depth):
+    """The step of the method for the law's and the formulation's kernel functions."""
+    switching, bit_forces, factors = law.switching, law.bit_forces, law.factors
+    cutting_per_depth = law.cutting_per_depth
+    step_averaged = law.STEP_AVERAGED
+    depth_of, same_piece = depth.depth, depth.same_piece
+
+    @njit(inline="always", error_model="numpy")
+    def setup(par, lp):
+        """Constants of a run: step fractions, quasi-Newton derivatives, scales."""
+        dt = par[P_DT]
+        n = par[P_BLADES]
+        kw, ktc = cutting_per_depth(lp)
+        tol = par[P_ITER_TOL]
+        half_dt_ca = 0.5 * dt * par[P_CA] / par[P_MASS]
+        sixth_dt2 = dt * dt / 6.0
+        third_dt2 = dt * dt / 3.0
+        half_dt = 0.5 * dt
+        # reciprocals of the quasi-Newton derivatives (axial: without and with the cutting
+        # stiffness) and of the scales of the convergence test
+        inv_jacobian_phi = 1.0 / (
+            1.0 + 0.5 * dt * par[P_CT] / par[P_INERTIA] + sixth_dt2 * par[P_KT] / par[P_INERTIA]
+        )
+        inv_jacobian_u_free = 1.0 / (1.0 + half_dt_ca + sixth_dt2 * par[P_KA] / par[P_MASS])
+        inv_jacobian_u_cut = 1.0 / (
+            1.0 + half_dt_ca + sixth_dt2 * (par[P_KA] + n * kw) / par[P_MASS]
+        )
+        converged_u = QN_CONTRACTION * dt / (par[P_V0] * tol)
+        converged_phi = QN_CONTRACTION * dt / (par[P_OMEGA0] * tol)
+        cut_scale_phi = ktc * par[P_INV_INERTIA]
+        cut_scale_u = kw * par[P_INV_MASS]
+        # the look-up of a step-averaged law is moved by its derivative only where the
+        # move is within the iteration tolerance (relative to the stationary depth of
+        # cut): its error, of second order in a move that small, is then far below what
+        # the iteration accepts, which its convergence test could not see; a larger move
+        # repeats the look-up
+        d0 = 2.0 * math.pi * par[P_V0] / par[P_OMEGA0]
+        move_limit = tol * d0
+        return (
+            dt, n, half_dt, sixth_dt2, third_dt2, inv_jacobian_phi, inv_jacobian_u_free,
+            inv_jacobian_u_cut, converged_u, converged_phi, cut_scale_u, cut_scale_phi,
+            move_limit,
+        )  # fmt: skip
+
+    @njit(inline="always", error_model="numpy")
+    def remember(cst, mem, a_u, a_phi, d1, f_t, f_w, branches, changed):
+        """The predictor's memory after a step: the accelerations split into the cutting
+        term c d f and the rest, for the last three steps, and the steps since a mode
+        switch."""
+        cut_scale_u, cut_scale_phi = cst[10], cst[11]
+        _, _, s_u, s_phi, s_u_prev, s_phi_prev, _, _, history_steps, _, _, _, _ = mem
+        cut_phi = branches[0] * cut_scale_phi
+        cut_u = branches[2] * cut_scale_u
+        history_steps = 0 if changed else history_steps + 1
+        return (
+            a_u, a_phi, a_u + cut_u * d1 * f_w, a_phi + cut_phi * d1 * f_t, s_u, s_phi,
+            s_u_prev, s_phi_prev, history_steps, cut_u, cut_phi, f_t, f_w,
+        )  # fmt: skip
+
+    @njit(inline="always", error_model="numpy")
+    def start(cst, a_u, a_phi, d, f_t, f_w, branches):
+        """The memory at t = 0: no history, so the predictor starts constant."""
+        cut_phi = branches[0] * cst[11]
+        cut_u = branches[2] * cst[10]
+        s_u, s_phi = a_u + cut_u * d * f_w, a_phi + cut_phi * d * f_t
+        return a_u, a_phi, s_u, s_phi, s_u, s_phi, s_u, s_phi, 0, cut_u, cut_phi, f_t, f_w
+
+    @njit(inline="always", error_model="numpy")
+    def step(
+        par, lp, rows, phases, pos, vel, ang, spd, dep, surface, i, t1, j_lag, lower_node,
+        lower_old, stick, rest, max_iterations, cst, mem,
+    ):  # fmt: skip
+        """One step from step i: (U, U̇, Φ, Φ̇, d, lag index, t_n, f_t, f_w, Ü, Φ̈,
+        branches, force evaluations) at its end, before the contact logic."""
+        (
+            dt, n, half_dt, sixth_dt2, third_dt2, inv_jacobian_phi, inv_jacobian_u_free,
+            inv_jacobian_u_cut, converged_u, converged_phi, _, _, move_limit,
+        ) = cst  # fmt: skip
+        (
+            a_u, a_phi, s_u, s_phi, s_u_prev, s_phi_prev, s_u_prev2, s_phi_prev2,
+            history_steps, cut_u, cut_phi, f_t, f_w,
+        ) = mem  # fmt: skip
+        u0_, v0_, p0_, w0_ = pos[i], vel[i], ang[i], spd[i]
+        # the parts of the end state that the end accelerations do not change, so that
+        # each candidate state costs one multiplication and addition per variable (the
+        # step is one chain of dependent operations: no divisions on it)
+        u_base = u0_ + dt * v0_ + third_dt2 * a_u
+        v_base = v0_ + half_dt * a_u
+        p_turn = dt * w0_ + third_dt2 * a_phi
+        w_base = w0_ + half_dt * a_phi
+        # predictor. The accelerations are split into the cutting term c d f, where f is
+        # the law's factor (for a step-averaged law noisy from step to step), and the
+        # rest: the rest and d are extrapolated from the last three steps (unless a mode
+        # switched), f is taken at the predicted end of the step. The corrections move
+        # that end by O(h³) rad, far below a chip angle, so f is kept for them.
+        if history_steps >= 3:
+            su1 = 3.0 * (s_u - s_u_prev) + s_u_prev2
+            sp1 = 3.0 * (s_phi - s_phi_prev) + s_phi_prev2
+            d_pred = 3.0 * (dep[i] - dep[i - 1]) + dep[i - 2]
+        else:
+            su1, sp1, d_pred = s_u, s_phi, dep[i]
+        ap1 = sp1 - cut_phi * d_pred * f_t
+        au1 = su1 - cut_u * d_pred * f_w
+        p1_a, u1_a, d_a, j_a, lag_a, dd_a, dlag_a, key_a = 0.0, 0.0, 0.0, 0, 0.0, 0.0, 0.0, math.nan
+        if step_averaged:
+            # the end of the step predicted with the previous step's factors: the new
+            # factors are the step-average over the angle turned to it, and the look-up
+            # at it does not wait for them, so the processor computes the two side by
+            # side; the first evaluation moves the look-up to the angle the new factors
+            # give through its derivative (see move_limit)
+            turned = p_turn + sixth_dt2 * ap1
+            p1_a = p0_ + turned
+            u1_a = u_base + sixth_dt2 * au1
+            d_a, j_a, lag_a, dd_a, dlag_a, key_a = depth_of(
+                par, pos, vel, ang, spd, surface, i, t1, u1_a, v_base + half_dt * au1, p1_a,
+                w_base + half_dt * ap1, dt, j_lag, lower_node, lower_old,
+            )  # fmt: skip
+        f_t, f_w = factors(lp, rows, phases, p_turn + sixth_dt2 * ap1, dep[i])
+        ap1 = sp1 - cut_phi * d_pred * f_t
+        au1 = su1 - cut_u * d_pred * f_w
+        branches = (0.0, 0.0, 0.0, 0.0)
+        u1, v1, p1, w1, d1, j_new, lag = 0.0, 0.0, 0.0, 0.0, 0.0, j_lag, 0.0
+        au_new, ap_new = au1, ap1
+        evaluations = 0
+        for iteration in range(max_iterations):
+            u1, v1, p1, w1 = end_state(
+                u_base, v_base, p0_, p_turn, w_base, au1, ap1, sixth_dt2, half_dt
+            )
+            shift = p1 - p1_a
+            if (
+                step_averaged
+                and iteration == 0
+                and abs(dd_a * shift) <= move_limit
+                and same_piece(par, p1, key_a)
+            ):
+                d1 = d_a + n * (u1 - u1_a) + dd_a * shift
+                j_new = j_a
+                lag = lag_a + dlag_a * shift
+            else:
+                d1, j_new, lag, _, _, _ = depth_of(
+                    par, pos, vel, ang, spd, surface, i, t1, u1, v1, p1, w1, dt, j_lag,
+                    lower_node, lower_old,
+                )  # fmt: skip
+            if iteration == 0:
+                branches = switching(d1, v1, w1, stick, rest)
+            weight, torque = bit_forces(lp, d1, f_t, f_w, branches)
+            au_new, ap_new = accelerations(par, t1, u1, v1, p1, w1, weight, torque, stick, rest)
+            evaluations += 1
+            # quasi-Newton update: the residual divided by the derivative of the linear
+            # (damping, stiffness, cutting-stiffness) part with respect to a₁
+            inv_jacobian_u = inv_jacobian_u_cut if branches[2] > 0.0 else inv_jacobian_u_free
+            step_u = (au_new - au1) * inv_jacobian_u
+            step_phi = (ap_new - ap1) * inv_jacobian_phi
+            au1 += step_u
+            ap1 += step_phi
+            # the error left after the update is the step times the contraction of the
+            # quasi-Newton iteration, bounded by QN_CONTRACTION (the couplings it leaves
+            # out, through the delayed look-up, are that much weaker); once it is below
+            # the tolerance on the end velocities (relative to V0 and Ω0), the state is
+            # rebuilt from the updated accelerations and accepted
+            if max(abs(step_u) * converged_u, abs(step_phi) * converged_phi) < 1.0:
+                u1, v1, p1, w1 = end_state(
+                    u_base, v_base, p0_, p_turn, w_base, au1, ap1, sixth_dt2, half_dt
+                )
+                au_new, ap_new = au1, ap1
+                break
+        # without convergence (a step across a switch) the last evaluated state and its
+        # accelerations are kept; the contact logic resolves the switch
+        return u1, v1, p1, w1, d1, j_new, lag, f_t, f_w, au_new, ap_new, branches, evaluations
+
+    return types.SimpleNamespace(
+        NAME=NAME, IMPLICIT=True, setup=setup, start=start, step=step, remember=remember
+    )
