@@ -12,7 +12,9 @@ import math
 import numpy as np
 import pytest
 
-from drillsweep import DrillString, ParameterError, kernel, rightmost_root, simulate, simulate_point
+from drillsweep import DrillString, ParameterError, rightmost_root, simulate, simulate_point
+from drillsweep.numerics import layout
+from drillsweep.outputs import STATUS_NAMES
 from drillsweep.solver import SolverOptions
 
 STABLE = (7.336, 0.6416)  # Table 2, parameter 1
@@ -137,8 +139,12 @@ def test_improved_law_converges_as_the_step_is_halved():
 def test_improved_law_with_unit_sawtooth_is_the_original_law(point, depth_of_cut):
     original = _run(point, "original", depth_of_cut=depth_of_cut)
     unity = _run(point, "improved", sawtooth="unity", n_rows=7, depth_of_cut=depth_of_cut)
-    for name in ("rotation_speed", "depth_of_cut", "axial_velocity"):
-        np.testing.assert_allclose(unity[name].values, original[name].values, rtol=1e-13, atol=0)
+    # the rows' factors equal one to a few ulp, not exactly, and the unstable point grows
+    # that difference to ~3e-12 of each variable's range over the 4 s; a wrong row weight, integral or phase
+    # gives differences of order one
+    for name in ("rotation_speed", "depth_of_cut", "axial_velocity", "weight_on_bit"):
+        scale = np.max(np.abs(original[name].values))
+        np.testing.assert_allclose(unity[name].values, original[name].values, atol=1e-9 * scale)
 
 
 def test_sawtooth_halves_the_mean_cutting_force_unless_its_peak_is_two():
@@ -263,8 +269,9 @@ def test_numerical_failure_is_a_status_not_an_exception():
         ({"dt": 0.02}, "solver.dt"),  # t_n0 = 0.075 s at this point: too coarse
         ({"integrator": "euler"}, "solver.integrator"),
         ({"depth_of_cut": "helix"}, "solver.depth_of_cut"),
-        ({"crushing_angle": 200.0}, "bitrock.crushing_angle"),
-        ({"n_rows": 0}, "bitrock.n_rows"),
+        ({"model": "improved", "crushing_angle": 200.0}, "model.crushing_angle"),
+        ({"model": "improved", "n_rows": 0}, "model.n_rows"),
+        ({"crushing_angle": 135.0}, "crushing_angle"),  # not an option of eq. 2
         ({"time_step": 1e-3}, "time_step"),
     ],
 )
@@ -284,12 +291,12 @@ def test_unknown_law_and_bad_points_are_errors():
 
 
 def test_status_codes_are_named():
-    assert kernel.STATUS_NAMES[kernel.OK] == "ok"
-    assert len(set(kernel.STATUS_NAMES)) == len(kernel.STATUS_NAMES)
+    assert STATUS_NAMES[layout.OK] == "ok"
+    assert len(set(STATUS_NAMES)) == len(STATUS_NAMES)
 
 
 def test_surface_node_index_wraps_exactly_and_stays_in_the_array():
-    from drillsweep.depth_of_cut import _wrap
+    from drillsweep.numerics.surface import wrap as _wrap
 
     rng = np.random.default_rng(3)
     for m in (7, 157, 1000):

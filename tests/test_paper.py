@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drillsweep import kernel, rightmost_root
+from drillsweep import rightmost_root
+from drillsweep.numerics import layout
 from drillsweep.paper import POINTS, RESULTS, RUN, table3
 from drillsweep.solver import Simulator, simulate
 from drillsweep.storage import open_map
@@ -87,20 +88,22 @@ def test_committed_fig5_map_is_what_the_engine_computes(model):
         w, v = float(stability_map.omega0[b]), float(stability_map.nu[a])
         result = simulator.run(w, v)
         assert result.label == int(stability_map.label[a, b]), (w, v)
-        assert result.metrics[kernel.M_STEPS] == float(stability_map.steps[a, b])
+        assert result.metrics[layout.M_STEPS] == float(stability_map.steps[a, b])
 
 
 def _physics_of(stability_map) -> Physics:
     import yaml
 
-    from drillsweep.bitrock import BitRockLaw
+    from drillsweep.laws import law_option_names, make_law
     from drillsweep.parameters import DrillString
     from drillsweep.solver import SolverOptions
 
     config = yaml.safe_load(stability_map.attrs["config_yaml"])
     model = dict(config["model"])
+    name = model.pop("name")
+    options = {k: v for k, v in model.items() if k in law_option_names(name)}
     return Physics(
         DrillString.from_mapping(config["drillstring"]),
-        BitRockLaw(model=model.pop("name"), **model),
+        make_law(name, **options),
         SolverOptions(**config["solver"]),
     )

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from drillsweep.bitrock import BitRockLaw
-from drillsweep.labels import LABEL_NAMES
+from drillsweep.laws import make_law
+from drillsweep.outputs import LABEL_NAMES
 from drillsweep.solver import Simulator
 
 REFERENCE = Path(__file__).resolve().parent / "data" / "reference_labels.csv"
@@ -45,7 +45,7 @@ def test_reference_covers_the_outcomes_the_numerics_determine():
 
 @pytest.mark.parametrize("model", MODELS)
 def test_labels_of_the_reference_map_are_unchanged(model):
-    simulator = Simulator(law=BitRockLaw(model=model))
+    simulator = Simulator(law=make_law(model))
     changed = []
     for m, omega0, nu, expected in CELLS:
         if m != model:

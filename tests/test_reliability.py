@@ -22,6 +22,7 @@ from drillsweep import ParameterError
 from drillsweep import storage as storage_module
 from drillsweep.config import CONFIG_DIR
 from drillsweep.labels import LABEL_CODES
+from drillsweep.maps import build_map
 from drillsweep.sweep import SweepError, execute, plan_tiles, run, run_tile, sweep_spec
 
 FAST = ["grid=quick", "solver.duration=30", "solver.window=10", "parallel.progress=false"]
@@ -118,7 +119,8 @@ def test_a_worker_killed_mid_tile_has_its_tile_retried(tmp_path, reference):
     # no point lost, none duplicated: the tiles on disk partition the grid
     indices = np.concatenate([np.load(p)["indices"] for p in _tiles(tmp_path)])
     assert sorted(indices.tolist()) == list(range(spec.n_points))
-    np.testing.assert_array_equal(merged["labels"].reshape(spec.shape), reference.label.values)
+    labels = build_map(spec, merged).label.values
+    np.testing.assert_array_equal(labels, reference.label.values)
 
 
 @pytest.mark.parametrize("damage", ["truncate", "flip", "garbage"])
@@ -231,7 +233,7 @@ def test_the_map_names_the_processor_and_compiler_of_its_tiles(reference):
 
 def test_tiles_from_another_processor_are_reused_and_the_map_lists_both(tmp_path, reference):
     from drillsweep import sweep
-    from drillsweep.maps import build_map
+
 
     cfg = _cfg(tmp_path, "parallel.n_jobs=2", "parallel.tile_size=4")
     run(cfg)
@@ -251,11 +253,11 @@ def test_tiles_from_another_processor_are_reused_and_the_map_lists_both(tmp_path
 
 
 def _old_checksum(arrays, fingerprint):
-    # the tile checksum as drillsweep wrote it before tiles recorded their host
+    # the arrays' checksum of a tile, written out independently of storage.py
     import hashlib
 
     digest = hashlib.sha256(fingerprint.encode())
-    for name in ("indices", "labels", "statuses", "metrics"):
+    for name in ("indices", "statuses", "metrics"):
         array = np.ascontiguousarray(arrays[name])
         digest.update(name.encode())
         digest.update(str(array.dtype).encode() + str(array.shape).encode())
@@ -266,30 +268,28 @@ def _old_checksum(arrays, fingerprint):
 def test_a_tile_saved_before_hosts_were_recorded_is_valid_and_counts_as_unknown(tmp_path):
     arrays = {
         "indices": np.array([0, 2]),
-        "labels": np.zeros(2, dtype=np.int8),
         "statuses": np.zeros(2, dtype=np.int8),
         "metrics": np.zeros((2, 3)),
     }
     checksum = _old_checksum(arrays, "fp")
     np.savez(tmp_path / "tile-old.npz", fingerprint="fp", checksum=checksum, **arrays)
     storage_module.save_tile(
-        tmp_path, "fp", np.array([1]), arrays["labels"][:1], arrays["statuses"][:1],
-        arrays["metrics"][:1], host="somecpu",
+        tmp_path, "fp", np.array([1]), arrays["statuses"][:1], arrays["metrics"][:1],
+        host="somecpu",
     )  # fmt: skip
     merged = storage_module.load_tiles(tmp_path, "fp", 3, 3)
     assert merged["done"].all()
     assert list(merged["hosts"]) == ["unknown", "somecpu", "unknown"]
     assert not list(tmp_path.glob("*.damaged"))
-    # and the new tile keeps the arrays' checksum of the old format, which older
-    # versions of drillsweep check
+    # and the new tile keeps the arrays' checksum of the host-less format
     (new,) = [p for p in tmp_path.glob("tile-*.npz") if p.name != "tile-old.npz"]
     with np.load(new) as data:
         assert str(data["checksum"]) == _old_checksum(data, "fp")
 
 
 def test_a_tile_whose_host_was_changed_is_set_aside(tmp_path):
-    indices, labels, metrics = np.array([0]), np.zeros(1, dtype=np.int8), np.zeros((1, 3))
-    path = storage_module.save_tile(tmp_path, "fp", indices, labels, labels, metrics, host="a")
+    indices, statuses, metrics = np.array([0]), np.zeros(1, dtype=np.int8), np.zeros((1, 3))
+    path = storage_module.save_tile(tmp_path, "fp", indices, statuses, metrics, host="a")
     with np.load(path) as data:
         members = {name: data[name] for name in data.files}
     members["host"] = np.array("b")
@@ -303,6 +303,5 @@ def test_a_tile_whose_host_was_changed_is_set_aside(tmp_path):
 def test_a_host_that_cannot_be_stored_unchanged_is_refused(tmp_path, host):
     with pytest.raises(ValueError, match="compute host"):
         storage_module.save_tile(
-            tmp_path, "fp", np.array([0]), np.zeros(1, np.int8), np.zeros(1, np.int8),
-            np.zeros((1, 3)), host=host,
+            tmp_path, "fp", np.array([0]), np.zeros(1, np.int8), np.zeros((1, 3)), host=host,
         )  # fmt: skip

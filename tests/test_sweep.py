@@ -89,7 +89,7 @@ def test_run_directory_follows_the_numerics_code_and_stays_put_during_a_run(comp
         ("parallel.backend=mpi", "parallel.backend"),
         ("solver.dt=0.01", "solver.dt"),  # too coarse for the shortest delay of the grid
         ("solver.window=100", "solver.window"),
-        ("model.crushing_angle=190", "bitrock.crushing_angle"),
+        ("model.crushing_angle=190", "model.crushing_angle"),
         ("drillstring.bha_mass=-2", "drillstring.bha_mass"),
     ],
 )

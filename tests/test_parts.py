@@ -9,19 +9,20 @@ import math
 
 import numpy as np
 import pytest
-from numba import njit
 
-from drillsweep import DrillString, kernel
-from drillsweep.bitrock import (
-    LAW_ORIGINAL,
-    LAW_SAWTOOTH,
-    BitRockLaw,
-    advance_sawtooth,
-    cutting_factors,
-)
-from drillsweep.depth_of_cut import delayed_position, init_surface, surface_at
+from drillsweep import DrillString
+from drillsweep.laws import ImprovedLaw, improved, original
+from drillsweep.numerics import delay, layout, surface
+from drillsweep.numerics.delay import delayed_position
+from drillsweep.numerics.surface import init_surface, surface_at
 
-ROWS = BitRockLaw(model="improved").row_tables(DrillString())
+ROWS = ImprovedLaw().row_tables(DrillString())
+
+
+def cutting_factors(phases, turned, depth, peak, parts=improved.SAWTOOTH_PARTS):
+    """The improved law's factors, through its kernel function, for a sawtooth peak."""
+    lp, rows = ImprovedLaw(sawtooth_peak=peak).kernel_parameters(DrillString())
+    return parts.factors(lp, rows, phases, turned, depth)
 
 
 def _chip_by_chip_mean(start, advance):
@@ -49,7 +50,7 @@ def test_step_averaged_sawtooth_matches_a_sampled_average(turned, depth, peak):
     rng = np.random.default_rng(7)
     phases = np.zeros((2, ROWS.shape[1]))
     phases[0] = rng.random(ROWS.shape[1])
-    torque, weight = cutting_factors(LAW_SAWTOOTH, ROWS, phases, turned, depth, peak)
+    torque, weight = cutting_factors(phases, turned, depth, peak)
     advances = turned / depth * ROWS[3]
     means = np.array([_chip_by_chip_mean(p, a) for p, a in zip(phases[0], advances, strict=True)])
     assert np.all(advances > 0)
@@ -61,10 +62,22 @@ def test_a_step_that_does_not_turn_forward_takes_the_sawtooth_at_its_start():
     phases = np.zeros((2, ROWS.shape[1]))
     phases[0] = np.linspace(0.1, 0.9, ROWS.shape[1])
     for turned, depth in [(-0.01, 2e-4), (0.0, 2e-4), (0.01, -1e-5)]:
-        torque, weight = cutting_factors(LAW_SAWTOOTH, ROWS, phases, turned, depth, 1.0)
+        torque, weight = cutting_factors(phases, turned, depth, 1.0)
         assert torque == pytest.approx(np.dot(ROWS[0], phases[0]), rel=1e-14)
         assert weight == pytest.approx(np.dot(ROWS[1], phases[0]), rel=1e-14)
-    assert cutting_factors(LAW_ORIGINAL, ROWS, phases, 0.01, 2e-4, 1.0) == (1.0, 1.0)
+    lp = original.law_parameters(DrillString())
+    assert original.factors(lp, ROWS, phases, 0.01, 2e-4) == (1.0, 1.0)
+
+
+@pytest.mark.parametrize(("turned", "depth"), [(0.02, 2e-4), (3e-3, 5e-5), (-0.01, 2e-4)])
+def test_a_unit_sawtooth_goes_through_the_rows_and_gives_one(turned, depth):
+    rng = np.random.default_rng(3)
+    phases = np.zeros((2, ROWS.shape[1]))
+    phases[0] = rng.random(ROWS.shape[1])
+    torque, weight = cutting_factors(phases, turned, depth, 1.0, improved.UNITY_PARTS)
+    assert torque == pytest.approx(1.0, rel=1e-14) and weight == pytest.approx(1.0, rel=1e-14)
+    if turned > 0:  # the rows' integrals were computed (the scratch row holds 2 × advance)
+        np.testing.assert_allclose(phases[1], 2 * turned / depth * ROWS[3], rtol=1e-14)
 
 
 def test_row_weights_sum_to_one_and_phases_advance_by_whole_chips():
@@ -74,7 +87,7 @@ def test_row_weights_sum_to_one_and_phases_advance_by_whole_chips():
     phases = np.zeros((2, ROWS.shape[1]))
     phases[0] = 0.25
     turned, depth = 0.02, 2e-4
-    advance_sawtooth(LAW_SAWTOOTH, ROWS, phases, turned, depth)
+    improved.advance(np.zeros(improved.N_LAW_PAR), ROWS, phases, turned, depth)
     expected = np.mod(0.25 + turned / depth * ROWS[3], 1.0)
     assert np.allclose(phases[0], expected, rtol=0, atol=1e-12)
     assert np.all((phases[0] >= 0) & (phases[0] < 1))
@@ -141,48 +154,44 @@ def test_surface_is_a_line_between_nodes_with_the_slope_it_returns():
         assert moved == pytest.approx(s + slope * inside, rel=1e-12, abs=1e-18)
 
 
-@njit(error_model="numpy")
-def _depth_of(opt, par, pos, vel, ang, spd, surface, i, u1, phi1, lower_node, lower_old):
-    """The kernel's depth of cut at a candidate (u1, phi1) one step after step i."""
-    dt = par[kernel.P_DT]
-    return kernel._depth(
-        opt, par, pos, vel, ang, spd, surface, i, (i + 1) * dt, u1, vel[i], phi1, spd[i], dt,
-        i - 80, lower_node, lower_old,
-    )  # fmt: skip
-
-
-@pytest.mark.parametrize("formulation", [kernel.DEPTH_DELAY, kernel.DEPTH_SURFACE])
+@pytest.mark.parametrize("formulation", [delay, surface])
 def test_the_kernels_depth_of_cut_moves_with_the_angle_as_its_derivatives_say(formulation):
     pos, vel, ang, spd, dt, omega, v = _history()
     m, blades = 400, 4
     sector = 2 * math.pi / blades
-    par = np.zeros(kernel.N_PAR)
-    par[kernel.P_BLADES], par[kernel.P_DT], par[kernel.P_OMEGA0], par[kernel.P_V0] = (
+    par = np.zeros(layout.N_PAR)
+    par[layout.P_BLADES], par[layout.P_DT], par[layout.P_OMEGA0], par[layout.P_V0] = (
         blades,
         dt,
         omega,
         v,
     )
-    par[kernel.P_NODE_SPACING], par[kernel.P_NODES_PER_RAD] = sector / m, m / sector
-    opt = np.zeros(kernel.N_OPT, dtype=np.int64)
-    opt[kernel.O_DEPTH] = formulation
-    surface = np.empty(m)
-    nodes = init_surface(surface, sector / m, m / sector, 0.0, omega, v)
-    surface -= 1e-5 * np.cos(np.arange(m))  # a rough surface: slopes differ node to node
+    par[layout.P_NODE_SPACING], par[layout.P_NODES_PER_RAD] = sector / m, m / sector
+    surf = np.empty(m)
+    nodes = init_surface(surf, sector / m, m / sector, 0.0, omega, v)
+    surf -= 1e-5 * np.cos(np.arange(m))  # a rough surface: slopes differ node to node
     i = len(ang) - 1
+
+    def depth_of(u1, phi1):
+        """The formulation's depth of cut at a candidate (u1, phi1) one step after step i."""
+        return formulation.depth(
+            par, pos, vel, ang, spd, surf, i, (i + 1) * dt, u1, vel[i], phi1, spd[i], dt,
+            i - 80, *nodes,
+        )  # fmt: skip
+
     u1, phi1 = pos[i] + dt * vel[i], ang[i] + dt * spd[i] + 1e-6
-    d, j, lag, dd, dlag, key = _depth_of(opt, par, pos, vel, ang, spd, surface, i, u1, phi1, *nodes)
+    d, j, lag, dd, dlag, key = depth_of(u1, phi1)
     assert dd != 0.0
     for shift, du in [(1e-8, 0.0), (-3e-8, 2e-10)]:
-        assert kernel._same_piece(opt, par, phi1 + shift, key)
-        exact = _depth_of(opt, par, pos, vel, ang, spd, surface, i, u1 + du, phi1 + shift, *nodes)
+        assert formulation.same_piece(par, phi1 + shift, key)
+        exact = depth_of(u1 + du, phi1 + shift)
         moved = d + blades * du + dd * shift
         assert abs(moved - exact[0]) <= 1e-4 * abs(dd * shift), (moved, exact[0])
         assert lag + dlag * shift == pytest.approx(
             exact[2], rel=1e-12, abs=1e-3 * abs(dlag * shift)
         )
-    if formulation == kernel.DEPTH_SURFACE:  # another pair of nodes: the move is refused
-        step_over = (math.floor(phi1 * par[kernel.P_NODES_PER_RAD]) + 1.5) / par[
-            kernel.P_NODES_PER_RAD
+    if formulation is surface:  # another pair of nodes: the move is refused
+        step_over = (math.floor(phi1 * par[layout.P_NODES_PER_RAD]) + 1.5) / par[
+            layout.P_NODES_PER_RAD
         ]
-        assert not kernel._same_piece(opt, par, step_over, key)
+        assert not formulation.same_piece(par, step_over, key)
