@@ -47,6 +47,7 @@ $(BENCH_STAMP): $(STAMP)
 
 bench: $(BENCH_STAMP) ## run the benchmarks (about 5 min), write results/bench.json
 	$(PY) benchmarks/kernel_floor.py results/bench.json
+	$(PY) benchmarks/compile_time.py results/bench.json
 	$(PY) benchmarks/peer_jitcdde.py results/bench.json
 	$(PY) benchmarks/sweep_scaling.py results/bench.json
 	$(PY) benchmarks/sweep_growth.py results/bench.json

@@ -34,9 +34,9 @@ import numpy as np
 from numba import njit
 from report import best_of, write_section
 
-from drillsweep.bitrock import BitRockLaw
-from drillsweep.depth_of_cut import delayed_position
-from drillsweep.kernel import CONTRACT
+from drillsweep.laws import make_law
+from drillsweep.numerics.delay import delayed_position
+from drillsweep.numerics.statistics import CONTRACT
 from drillsweep.solver import Simulator, SolverOptions
 from drillsweep.sweep import compute_host
 
@@ -83,7 +83,7 @@ def run(repeats: int = 301, duration: float = 60.0) -> dict:
     steady = sim._pack(*POINT)[3]
 
     # chips per radian of each cutter row at the stationary depth of cut, 1/Δα_k
-    improved = BitRockLaw(model="improved")
+    improved = make_law("improved")
     row_chips = improved.row_tables(sim.drillstring)[3] / steady.depth_of_cut
 
     def floor(feedback=True, chips=NO_ROWS):
@@ -109,7 +109,7 @@ def run(repeats: int = 301, duration: float = 60.0) -> dict:
             opts = SolverOptions(
                 duration=duration, window=10.0, early_stop=False, depth_of_cut=depth
             )
-            simulator = Simulator(law=BitRockLaw(model=model), options=opts)
+            simulator = Simulator(law=make_law(model), options=opts)
             timed[f"{model}/{depth}"] = lambda s=simulator: s.run(*POINT)
     for function in timed.values():
         function()  # compile and warm

@@ -58,7 +58,9 @@ import symengine
 from jitcdde import UnsuccessfulIntegration, jitcdde, t, y
 from report import best_of, write_section
 
-from drillsweep import kernel
+from drillsweep.laws import original
+from drillsweep.numerics import layout as kernel
+from drillsweep.outputs import STATUS_NAMES
 from drillsweep.solver import Simulator, SolverOptions
 
 STABLE_POINT = (7.336, 0.6416)  # Table 2, parameter 1 (ω0, ν)
@@ -191,6 +193,7 @@ def _equations():
 def _parameter_values(sim, point):
     """The peer's parameter values at ``point`` (order of PARAMETERS) and the kernel's ``par``."""
     par = sim._pack(*point)[0]
+    lp = sim._law_par  # the original law's constants (laws/original.py)
     n = par[kernel.P_BLADES]
     omega0, v0 = par[kernel.P_OMEGA0], par[kernel.P_V0]
     values = [
@@ -201,10 +204,10 @@ def _parameter_values(sim, point):
         par[kernel.P_KA],
         par[kernel.P_KT],
         par[kernel.P_W0],
-        par[kernel.P_WF],
-        par[kernel.P_TF],
-        par[kernel.P_KW],
-        par[kernel.P_KTC],
+        lp[original.L_WF],
+        lp[original.L_TF],
+        lp[original.L_KW],
+        lp[original.L_KTC],
         v0,
         omega0,
         par[kernel.P_PHI0],
@@ -514,7 +517,7 @@ def _stick_slip_point(peer, tolerance):
     times, speed = samples.time.values, samples.rotation_speed.values
     kernel_summary = {
         "label": result.label_name,
-        "status": kernel.STATUS_NAMES[result.status],
+        "status": STATUS_NAMES[result.status],
         "seconds_per_simulation": kernel_seconds,
         "rotation_speed_min_rad_per_s": float(np.min(speed)),
         "rotation_speed_max_rad_per_s": float(np.max(speed)),

@@ -37,9 +37,9 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
+from .laws import OriginalLaw
 from .parameters import DrillString
 from .plane import check_plane_point, to_dimensional
-from .laws import OriginalLaw
 from .validation import ParameterError, check_integer
 
 MAX_NODES = 96  # upper bound of the collocation nodes chosen per point

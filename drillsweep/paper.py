@@ -1,9 +1,9 @@
 """Reproduction of the paper: Figs. 3-7, Table 3, Fig. 5 and the step convergence.
 
 ``make paper`` first computes the Fig. 5 maps of both models (``conf/experiment/fig5``
-and ``fig5_half_step``), then runs ``python -m drillsweep.cli.paper`` (``reproduce``), which simulates the
-paper's drilling points, draws the figures (PNG and PDF), writes the tables (CSV and
-Markdown) and collects every number that ``docs/reproduction.md`` quotes in
+and ``fig5_half_step``), then runs ``python -m drillsweep.cli.paper`` (``reproduce``),
+which simulates the paper's drilling points, draws the figures (PNG and PDF), writes the
+tables (CSV and Markdown) and collects every number that ``docs/reproduction.md`` quotes in
 ``results/paper/numbers.json``.
 
 Amplitude, as used in Table 3: half the peak-to-peak range of the bit rotation speed
@@ -294,4 +294,3 @@ def reproduce() -> None:
     numbers["linear_theory"] = linear_theory_numbers(linear)
     (RESULTS / "numbers.json").write_text(json.dumps(numbers, indent=2, default=str))
     print(f"figures, tables and numbers written to {RESULTS}/")
-

@@ -336,8 +336,8 @@ def simulate(
 
     ``options`` are fields of ``SolverOptions`` (dt, duration, window, integrator,
     depth_of_cut, kick, ...) and of the law ``model`` (improved: n_rows, crushing_angle,
-    sawtooth_peak, sawtooth); ``model`` is a law's name or a law object. The Dataset's attrs hold the label name and code, the
-    kernel status and every window metric.
+    sawtooth_peak, sawtooth); ``model`` is a law's name or a law object. The Dataset's
+    attrs hold the label name and code, the kernel status and every window metric.
     """
     check_integer("every", every, lower=1)
     law, solver = split_options(model, options)

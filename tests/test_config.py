@@ -3,17 +3,10 @@
 import dataclasses
 
 import pytest
-from hydra import compose, initialize_config_dir
 from hydra.errors import ConfigCompositionException
 
 from drillsweep import DrillString, ParameterError
 from drillsweep.config import CONFIG_DIR, drillstring_from_config
-
-
-@pytest.fixture
-def composer():
-    with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
-        yield lambda *overrides: compose("config", overrides=list(overrides))
 
 
 def test_every_drillstring_option_composes_and_instantiates(composer):

@@ -140,8 +140,8 @@ def test_improved_law_with_unit_sawtooth_is_the_original_law(point, depth_of_cut
     original = _run(point, "original", depth_of_cut=depth_of_cut)
     unity = _run(point, "improved", sawtooth="unity", n_rows=7, depth_of_cut=depth_of_cut)
     # the rows' factors equal one to a few ulp, not exactly, and the unstable point grows
-    # that difference to ~3e-12 of each variable's range over the 4 s; a wrong row weight, integral or phase
-    # gives differences of order one
+    # that difference to ~3e-12 of each variable's range over the 4 s; a wrong row
+    # integral or phase gives differences of order one
     for name in ("rotation_speed", "depth_of_cut", "axial_velocity", "weight_on_bit"):
         scale = np.max(np.abs(original[name].values))
         np.testing.assert_allclose(unity[name].values, original[name].values, atol=1e-9 * scale)

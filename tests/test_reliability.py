@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
+from conftest import FAST
 from hydra import compose, initialize_config_dir
 
 from drillsweep import ParameterError
@@ -24,8 +25,6 @@ from drillsweep.config import CONFIG_DIR
 from drillsweep.labels import LABEL_CODES
 from drillsweep.maps import build_map
 from drillsweep.sweep import SweepError, execute, plan_tiles, run, run_tile, sweep_spec
-
-FAST = ["grid=quick", "solver.duration=30", "solver.window=10", "parallel.progress=false"]
 
 
 def _cfg(tmp_path, *overrides, name="m"):
@@ -234,7 +233,6 @@ def test_the_map_names_the_processor_and_compiler_of_its_tiles(reference):
 def test_tiles_from_another_processor_are_reused_and_the_map_lists_both(tmp_path, reference):
     from drillsweep import sweep
 
-
     cfg = _cfg(tmp_path, "parallel.n_jobs=2", "parallel.tile_size=4")
     run(cfg)
     for path in _tiles(tmp_path)[::2]:
@@ -305,3 +303,19 @@ def test_a_host_that_cannot_be_stored_unchanged_is_refused(tmp_path, host):
         storage_module.save_tile(
             tmp_path, "fp", np.array([0]), np.zeros(1, np.int8), np.zeros((1, 3)), host=host,
         )  # fmt: skip
+
+
+def test_a_change_of_a_label_rule_relabels_saved_tiles_without_simulating(tmp_path, reference):
+    first, summary, _ = run(_cfg(tmp_path, "parallel.n_jobs=1"))
+    assert summary.computed_points == first.label.size
+    # a looser stationary tolerance: same fingerprint, so the same tiles, labelled anew
+    looser, summary, _ = run(_cfg(tmp_path, "parallel.n_jobs=1", "solver.stationary_tolerance=0.5"))
+    assert summary.computed_points == 0 and summary.reused_points == first.label.size
+    stationary = LABEL_CODES["stationary"]
+    relabelled = (first.label != stationary) & (looser.label == stationary)
+    assert int(relabelled.sum()) > 0
+    # exactly the cells whose stored deviation the new rule admits, and no others
+    admits = (first.residual_deviation <= 0.5) & (first.label == LABEL_CODES["oscillating"])
+    xr.testing.assert_equal(relabelled, admits)
+    for name in ("rotation_speed_amplitude", "residual_deviation", "steps"):
+        xr.testing.assert_equal(first[name], looser[name])

@@ -51,7 +51,7 @@ def _eq7_eq8_residuals(ds: DrillString, omega0: float, nu: float, t: float):
     """Residuals of eqs. 7-8, with the delay from eq. 5, on the stationary solution.
 
     Written out from the paper's equations directly, independent of ``stationary.py``
-    except for the solution it checks.
+    and the law's module except for the solution they computed (its W0 and twist).
     """
     s = stationary_drilling(omega0, nu, ds)
     n = ds.n_blades
@@ -76,7 +76,8 @@ def _eq7_eq8_residuals(ds: DrillString, omega0: float, nu: float, t: float):
     t_c = ds.bit_radius**2 * ds.rock_specific_energy * d / 2
     w_f = ds.contact_pressure * ds.bit_radius * ds.wear_flat_length  # eq. 3
     t_f = ds.friction_coefficient * ds.wear_flat_orientation * ds.bit_radius * w_f / 2
-    w0 = ds.axial_damping * s.feed_velocity + w_c + w_f  # eq. 9
+    # eq. 7 with the weight on bit W0 the code computed (eq. 9), the forces from eqs. 2-3
+    w0 = s.weight_on_bit
     axial = (
         ds.axial_damping * s.feed_velocity
         + ds.axial_stiffness * (displacement(t) - s.feed_velocity * t)

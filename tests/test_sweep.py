@@ -6,7 +6,8 @@ import sys
 import numpy as np
 import pytest
 import xarray as xr
-from hydra import compose, initialize_config_dir
+from conftest import FAST
+from conftest import outputs as _outputs
 from hydra.errors import ConfigCompositionException
 
 from drillsweep import LABEL_NAMES, ParameterError
@@ -15,26 +16,26 @@ from drillsweep.labels import LABEL_CODES
 from drillsweep.maps import stationary_boundary
 from drillsweep.sweep import plan_tiles, run, sweep_spec
 
-FAST = ["grid=quick", "solver.duration=30", "solver.window=10", "parallel.progress=false"]
-
-
-@pytest.fixture
-def composer():
-    with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
-        yield lambda *overrides: compose("config", overrides=list(overrides))
-
-
-def _outputs(tmp_path, name):
-    return [f"output.path={tmp_path}/{name}.nc", f"output.run_dir={tmp_path}/runs-{name}"]
-
 
 def test_every_config_option_composes_and_instantiates(composer):
-    for group in GROUPS:
+    for group in [*GROUPS, "model"]:
         options = sorted(p.stem for p in (CONFIG_DIR / group).glob("*.yaml"))
         assert options, group
         for option in options:
             spec = sweep_spec(composer(f"{group}={option}"))
             assert spec.n_points > 0
+            if group == "model":
+                assert spec.physics.law.name == option
+
+
+def test_every_experiment_preset_composes_with_both_models(composer):
+    presets = sorted(p.stem for p in (CONFIG_DIR / "experiment").glob("*.yaml"))
+    assert presets
+    for preset in presets:
+        for model in ("original", "improved"):
+            spec = sweep_spec(composer(f"+experiment={preset}", f"model={model}"))
+            assert spec.shape == (200, 200)  # the paper's Fig. 5 grid
+            assert spec.output_path.name.startswith(f"fig5_{model}")
 
 
 def test_overrides_reach_the_run(composer):
@@ -124,18 +125,6 @@ def test_tiles_cover_every_point_once_and_interleave_the_plane():
     assert sorted(np.concatenate(tiles).tolist()) == todo.tolist()
     assert max(t.size for t in tiles) <= 10
     assert len(plan_tiles(np.arange(30), tile_size=100, n_jobs=2)) == 8  # >= 4 per worker
-
-
-@pytest.fixture(scope="module")
-def serial_map(tmp_path_factory):
-    tmp_path = tmp_path_factory.mktemp("serial")
-    with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
-        cfg = compose(
-            "config",
-            overrides=[*FAST, "model=original", "parallel.n_jobs=1", *_outputs(tmp_path, "s")],
-        )
-    stability_map, summary, spec = run(cfg)
-    return stability_map, spec
 
 
 @pytest.mark.parametrize(

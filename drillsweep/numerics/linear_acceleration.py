@@ -19,8 +19,21 @@ import types
 
 from numba import njit
 
-from .layout import P_BLADES, P_CA, P_CT, P_DT, P_INERTIA, P_INV_INERTIA, P_INV_MASS
-from .layout import P_ITER_TOL, P_KA, P_KT, P_MASS, P_OMEGA0, P_V0
+from .layout import (
+    P_BLADES,
+    P_CA,
+    P_CT,
+    P_DT,
+    P_INERTIA,
+    P_INV_INERTIA,
+    P_INV_MASS,
+    P_ITER_TOL,
+    P_KA,
+    P_KT,
+    P_MASS,
+    P_OMEGA0,
+    P_V0,
+)
 from .motion import accelerations
 
 NAME = "linear_acceleration"

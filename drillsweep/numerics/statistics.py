@@ -9,6 +9,9 @@ tolerance, the run stops; its statistics then cover those intervals.
 from numba import njit
 
 from .layout import (
+    F_LOOSE,
+    F_REST,
+    F_STICK,
     M_BACKWARD_FRACTION,
     M_BOUNCE_EVENTS,
     M_DEPTH_MAX,
@@ -27,9 +30,6 @@ from .layout import (
     M_VEL_MAX,
     M_VEL_MEAN,
     M_VEL_MIN,
-    F_LOOSE,
-    F_REST,
-    F_STICK,
     P_DT,
     P_OMEGA0,
 )

@@ -1,0 +1,36 @@
+"""Fixtures shared by the test modules."""
+
+import pytest
+from hydra import compose, initialize_config_dir
+
+from drillsweep.config import CONFIG_DIR
+
+# a short sweep: the quick grid, 30 s runs, no progress bar
+FAST = ["grid=quick", "solver.duration=30", "solver.window=10", "parallel.progress=false"]
+
+
+@pytest.fixture
+def composer():
+    """``composer(*overrides)``: the composed configuration, as ``python -m drillsweep``."""
+    with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
+        yield lambda *overrides: compose("config", overrides=list(overrides))
+
+
+def outputs(tmp_path, name):
+    """Overrides that send a sweep's map and tiles into ``tmp_path``."""
+    return [f"output.path={tmp_path}/{name}.nc", f"output.run_dir={tmp_path}/runs-{name}"]
+
+
+@pytest.fixture(scope="session")
+def serial_map(tmp_path_factory):
+    """(map, spec) of a quick sweep of the original law on one worker."""
+    from drillsweep.sweep import run
+
+    tmp_path = tmp_path_factory.mktemp("serial")
+    with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
+        cfg = compose(
+            "config",
+            overrides=[*FAST, "model=original", "parallel.n_jobs=1", *outputs(tmp_path, "s")],
+        )
+    stability_map, _, spec = run(cfg)
+    return stability_map, spec

@@ -1,0 +1,122 @@
+"""The layout of the package: no import cycles, command lines only in ``cli/``.
+
+The imports are read from the sources with ``ast`` (every ``import`` statement, those
+inside functions included), so that a cycle is found whether or not it is hit at run
+time.
+"""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parent.parent / "drillsweep"
+
+
+def _module_name(path: Path, root: Path) -> str:
+    parts = path.relative_to(root.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def import_graph(root: Path = PACKAGE) -> dict[str, set[str]]:
+    """For every module of the package, the modules of the package it imports."""
+    modules = {_module_name(p, root): p for p in root.rglob("*.py")}
+    graph = {}
+    for name, path in modules.items():
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        targets = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:
+                    anchor = package.split(".")
+                    anchor = anchor[: len(anchor) - node.level + 1]
+                    base = ".".join([*anchor, base] if base else anchor)
+                candidates = [base] + [f"{base}.{alias.name}" for alias in node.names]
+            elif isinstance(node, ast.Import):
+                candidates = [alias.name for alias in node.names]
+            else:
+                continue
+            targets |= {c for c in candidates if c in modules and c != name}
+        graph[name] = targets
+    return graph
+
+
+def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    """One import cycle of ``graph`` as a list of modules, or None.
+
+    A package's ``__init__`` importing its own submodules is not a cycle of the
+    layout (Python's import system allows it, and the names are the package's API), so
+    edges from a package to its own submodules are left out.
+    """
+    edges = {
+        module: {t for t in targets if not t.startswith(module + ".")}
+        for module, targets in graph.items()
+    }
+    state: dict[str, int] = {}
+    stack: list[str] = []
+
+    def visit(module):
+        state[module] = 1
+        stack.append(module)
+        for target in sorted(edges.get(module, ())):
+            if state.get(target) == 1:
+                return stack[stack.index(target) :] + [target]
+            if target not in state:
+                found = visit(target)
+                if found:
+                    return found
+        stack.pop()
+        state[module] = 2
+        return None
+
+    for module in sorted(edges):
+        if module not in state:
+            found = visit(module)
+            if found:
+                return found
+    return None
+
+
+def test_the_package_has_no_import_cycle():
+    assert find_cycle(import_graph()) is None
+
+
+def test_the_cycle_finder_finds_a_cycle_through_a_function_level_import(tmp_path):
+    package = tmp_path / "drillsweep"
+    (package / "sub").mkdir(parents=True)
+    (package / "__init__.py").write_text("from . import maps\n")
+    (package / "maps.py").write_text("from .sub import theory\n")
+    (package / "sub" / "__init__.py").write_text("")
+    (package / "sub" / "theory.py").write_text("def f():\n    from ..plots import draw\n")
+    (package / "plots.py").write_text("import drillsweep.maps\n")
+    cycle = find_cycle(import_graph(package))
+    assert cycle is not None and set(cycle) == {"drillsweep.maps", "drillsweep.sub.theory",
+                                                "drillsweep.plots"}  # fmt: skip
+
+
+def test_the_library_never_imports_the_command_lines():
+    graph = import_graph()
+    offenders = {
+        module: sorted(t for t in targets if t.startswith("drillsweep.cli"))
+        for module, targets in graph.items()
+        if not module.startswith("drillsweep.cli") and module != "drillsweep.__main__"
+    }
+    assert {m: t for m, t in offenders.items() if t} == {}
+
+
+@pytest.mark.parametrize("path", sorted(PACKAGE.rglob("*.py")), ids=lambda p: p.name)
+def test_no_library_module_defines_a_main(path):
+    if "cli" in path.relative_to(PACKAGE).parts or path.name == "__main__.py":
+        return
+    tree = ast.parse(path.read_text())
+    names = {node.name for node in tree.body if isinstance(node, ast.FunctionDef)}
+    assert "main" not in names
+
+
+def test_the_numerics_never_import_the_sweep_maps_or_plots():
+    graph = import_graph()
+    upper = ("drillsweep.sweep", "drillsweep.maps", "drillsweep.plots", "drillsweep.storage")
+    for module, targets in graph.items():
+        if module.startswith(("drillsweep.numerics", "drillsweep.laws")):
+            assert not {t for t in targets if t.startswith(upper)}, module
