@@ -27,9 +27,12 @@ by rounding only and took 10-15 % off the improved law's step.
 Caching: numba keys its cache of a closure by a pickle of the closed-over values, which
 for compiled functions holds a fresh identifier in every process, so a closure would be
 compiled anew in every process. The kernel's cache entry is keyed instead by the names
-of its parts and a digest of the source of every module they come from (``KeyedCache``),
-so that it is found again by every process on the machine, and never found after a change
-of any of those sources.
+of its parts and a digest of the sources of the numerics, the laws and the table of
+outputs (``KeyedCache``, ``PACKAGE_DIGEST``), so that it is found again by every process
+on the machine, and never found after a change of any of those sources. The digest is
+taken when this module is imported, just after the parts: a law's layout constants are
+frozen into the compiled code, so code compiled from one version of the sources must
+never be filed under the key of another.
 """
 
 import hashlib
@@ -242,31 +245,33 @@ def _assemble(law, integrator, depth):
     return simulate
 
 
-def _sources_digest(*objects) -> str:
-    """SHA-256 of the source files of the numerics and of the modules of ``objects``."""
-    files = {Path(__file__).with_name(name) for name in _NUMERICS_FILES}
-    for obj in objects:
-        module = sys.modules.get(getattr(obj, "__module__", ""), None)
-        path = getattr(module, "__file__", None)
-        if path:
-            files.add(Path(path))
+def _digest(paths) -> str:
     digest = hashlib.sha256()
-    for path in sorted(files):
-        digest.update(str(path.name).encode() + path.read_bytes())
+    for path in sorted(paths):
+        digest.update(path.name.encode() + path.read_bytes())
     return digest.hexdigest()
 
 
-_NUMERICS_FILES = (
-    "kernel.py",
-    "layout.py",
-    "contacts.py",
-    "delay.py",
-    "surface.py",
-    "linear_acceleration.py",
-    "rk4.py",
-    "motion.py",
-    "statistics.py",
+_PACKAGE = Path(__file__).resolve().parent.parent
+# taken once, as this module is imported, right after the parts it assembles: the digest
+# of the code this process compiles. Read again when a kernel is built, an edit of the
+# sources in between would file this process's code under the key of the edited one
+PACKAGE_DIGEST = _digest(
+    [*_PACKAGE.glob("numerics/*.py"), *_PACKAGE.glob("laws/*.py"), _PACKAGE / "outputs.py"]
 )
+
+
+def _parts_digest(law_parts) -> str:
+    """The package's digest, and that of any module outside it a law's functions come from."""
+    files = set()
+    for value in vars(law_parts).values():
+        module = sys.modules.get(getattr(getattr(value, "py_func", value), "__module__", ""))
+        path = getattr(module, "__file__", None)
+        if path and Path(path).resolve().parent.parent != _PACKAGE:
+            files.add(Path(path))
+    return hashlib.sha256((PACKAGE_DIGEST + _digest(files)).encode()).hexdigest()
+
+
 _KERNELS: dict = {}
 
 
@@ -283,8 +288,7 @@ def kernel_for(law_parts, integrator: str, formulation: str, law_key: str):
     depth_module = FORMULATIONS[formulation]
     step_parts = integrator_module.make(law_parts, depth_module)
     py_func = _assemble(law_parts, step_parts, depth_module)
-    functions = [getattr(law_parts, name) for name in vars(law_parts) if name.isidentifier()]
-    digest = _sources_digest(*(f.py_func for f in functions if hasattr(f, "py_func")))
+    digest = _parts_digest(law_parts)
     dispatcher = njit(error_model="numpy", _nrt=False, fastmath=CONTRACT)(py_func)
     dispatcher._cache = KeyedCache(py_func, f"{law_key}/{integrator}/{formulation}/{digest}")
     _KERNELS[key] = dispatcher
