@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed
 BENCH_STAMP := $(VENV)/.installed-bench
 
 .DEFAULT_GOAL := help
-.PHONY: help install test lint sweep linear paper bench clean
+.PHONY: help install test lint sweep linear paper bench examples clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | \
@@ -28,12 +28,15 @@ lint: install ## check style with ruff
 	$(VENV)/bin/ruff check drillsweep tests benchmarks
 	$(VENV)/bin/ruff format --check drillsweep tests benchmarks
 
-sweep: install ## default maps of both models into results/, and the Fig. 5 comparison
+sweep: install ## default maps of both models into results/sweep/ (untracked), and their figure
 	$(PY) -m drillsweep -m model=original,improved
-	$(PY) -m drillsweep.cli.plot results/fig5_default results/map_original.nc results/map_improved.nc
+	$(PY) -m drillsweep plot results/sweep/fig5_default results/sweep/map_original.nc results/sweep/map_improved.nc
 
 linear: install ## linear-stability map of the original model (200 x 200, seconds)
-	$(PY) -m drillsweep.cli.linear
+	$(PY) -m drillsweep linear
+
+examples: install ## run examples/quickstart.md, its figures into docs/figures/
+	DRILLSWEEP_FIGURES=docs/figures $(PY) -c "import jupytext, nbclient; nb = jupytext.read('examples/quickstart.md'); nbclient.NotebookClient(nb, timeout=600, kernel_name='python3').execute()"
 
 paper: install ## reproduce the paper into results/paper/ (Fig. 5 at 200 x 200: about 15 min)
 	$(PY) -m drillsweep -m +experiment=fig5 model=original,improved

@@ -8,11 +8,22 @@ defaults:
   - solver: default
   - parallel: local
   - _self_
+  # Hydra writes no log files and no outputs/ folders of its own: the sweep writes its
+  # log beside its map (output.path with the suffix .log)
+  - override hydra/job_logging: none
+  - override hydra/hydra_logging: none
 
 output:
-  path: results/map_${model.name}.nc   # the NetCDF map written at the end
-  run_dir: results/runs                # finished tiles, kept for resuming
+  path: results/sweep/map_${model.name}.nc   # the NetCDF map written at the end
+  run_dir: results/sweep/runs                # finished tiles, kept for resuming
+  overwrite: false                           # replace an existing file that is not a drillsweep map
 
 hydra:
+  output_subdir: null
   job:
     chdir: false
+  run:
+    dir: .
+  sweep:
+    dir: ${output.run_dir}   # where a multirun's multirun.yaml goes, beside the tiles
+    subdir: .

@@ -1,7 +1,8 @@
 """drillsweep: where a drill string drills smoothly, and where it sticks, slips or bounces.
 
-Public names are imported lazily (PEP 562), so ``import drillsweep`` stays light. The
-command lines live in ``drillsweep/cli/``.
+Public names are imported lazily (PEP 562), so ``import drillsweep`` stays light: it
+imports xarray only, to register the ``ds.drill`` accessor of maps (``accessor.py``).
+The command lines live in ``drillsweep/cli/``.
 """
 
 import importlib
@@ -31,9 +32,13 @@ _PUBLIC = {
     "open_map": "storage",
     "stationary_boundary": "maps",
     "plot_map": "plots",
+    "summarize": "maps",
+    "sweep_map": "sweep",
 }
 
 __all__ = sorted(_PUBLIC)
+
+from . import accessor as _accessor  # noqa: E402,F401  (registers ``ds.drill`` on xarray)
 
 
 def __getattr__(name: str):

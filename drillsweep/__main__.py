@@ -1,6 +1,6 @@
-"""``python -m drillsweep``: the sweep command (``drillsweep/cli/sweep.py``)."""
+"""``python -m drillsweep``: the command line of ``drillsweep/cli/main.py``."""
 
-from .cli.sweep import main
+from .cli.main import main
 
 if __name__ == "__main__":
     main()

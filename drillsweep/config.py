@@ -85,8 +85,9 @@ class ParallelConfig:
 class OutputConfig:
     """Where results go: the final map and the directory of finished tiles."""
 
-    path: str = "results/map_${model.name}.nc"
-    run_dir: str = "results/runs"
+    path: str = "results/sweep/map_${model.name}.nc"
+    run_dir: str = "results/sweep/runs"
+    overwrite: bool = False  # replace an existing file that is not a drillsweep map
 
 
 @dataclass

@@ -65,4 +65,6 @@ def cf_attributes() -> dict:
         "flag_values": np.arange(len(LABEL_NAMES), dtype=np.int8),
         "flag_meanings": " ".join(LABEL_NAMES),
         "long_name": "motion state of the drill string",
+        "comment": "integer codes, named by flag_meanings; ds.drill.plot() draws them as "
+        "categories (after import drillsweep)",
     }

@@ -120,6 +120,36 @@ def build_map(spec, merged: dict) -> xr.Dataset:
     )
 
 
+def summarize(stability_map: xr.Dataset) -> str:
+    """A few lines on a saved map: model, grid, counts per label, boundary, provenance."""
+    ds = stability_map
+    lines = [f"{ds.attrs.get('title', 'map')}"]
+    for dim in ("omega0", "nu"):
+        values = ds[dim].values
+        lines.append(
+            f"  {dim}: {values.size} points from {values.min():g} to {values.max():g} "
+            f"[{ds[dim].attrs.get('units', '')}]"
+        )
+    codes, counts = np.unique(ds["label"].values, return_counts=True)
+    names = ds["label"].attrs.get("flag_meanings", "").split()
+    total = int(counts.sum())
+    lines.append(f"  labels ({total} cells):")
+    for code, count in zip(codes, counts, strict=True):
+        name = names[int(code)] if 0 <= int(code) < len(names) else f"code {int(code)}"
+        lines.append(f"    {name:28s} {int(count):7d}  ({count / total:.1%})")
+    curves = stationary_boundary(ds) if min(ds.sizes.values()) > 1 else []
+    if curves:
+        points = np.concatenate(curves)
+        lines.append(
+            f"  stationary boundary: {len(curves)} curve(s), ω0 from {points[:, 0].min():.3g} "
+            f"to {points[:, 0].max():.3g}"
+        )
+    for key in ("drillsweep_version", "git_commit", "created", "compute_hosts", "fingerprint"):
+        if key in ds.attrs:
+            lines.append(f"  {key}: {ds.attrs[key]}")
+    return "\n".join(lines)
+
+
 def stationary_boundary(stability_map: xr.Dataset) -> list[np.ndarray]:
     """Boundary of the stationary region: a list of (k, 2) arrays of (ω0, ν).
 

@@ -18,26 +18,43 @@ import numpy as np
 from .parameters import DrillString
 from .validation import ParameterError
 
+# the dimensionless operating window the code accepts: far beyond any drilling (Table 2
+# spans ω0 2.9-9.2, ν 0.6-1.4), and small enough that a run's buffers stay finite
+OMEGA0_RANGE = (1e-3, 1e3)
+NU_MAX = 1e3
 
-def _as_checked_array(field: str, values, *, strictly_positive: bool) -> np.ndarray:
-    if isinstance(values, float | int):  # one point: the sweep's path, checked without numpy
-        value = float(values)
-        if math.isfinite(value) and (value > 0.0 or (not strictly_positive and value == 0.0)):
+
+def _as_checked_array(field: str, values, low: float, high: float, low_open: bool = False):
+    """``values`` as a float array (a numpy scalar for one number), or a ParameterError.
+
+    Every value must be a real number in [low, high] (or (low, high] with ``low_open``).
+    """
+    allowed = f"real numbers in {'(' if low_open else '['}{low:g}, {high:g}]"
+
+    def inside(x):
+        return (x > low if low_open else x >= low) & (x <= high)
+
+    if isinstance(values, float | int) and not isinstance(values, bool):
+        value = float(values)  # one point: the sweep's path, checked without numpy
+        if math.isfinite(value) and inside(value):
             return np.float64(value)
-    array = np.asarray(values, dtype=float)
-    bad = ~np.isfinite(array) | ((array <= 0.0) if strictly_positive else (array < 0.0))
+    if values is None or isinstance(values, str | bytes | bool):
+        raise ParameterError(field, values, allowed, "1")
+    raw = np.asarray(values)
+    if raw.dtype.kind not in "iuf":  # strings, booleans, objects: not numbers
+        raise ParameterError(field, values, allowed, "1")
+    array = raw.astype(float)
+    bad = ~np.isfinite(array) | ~inside(array)
     if np.any(bad):
-        first = array[bad].flat[0]
-        allowed = "finite values > 0" if strictly_positive else "finite values >= 0"
-        raise ParameterError(field, float(first), allowed, "1")
+        raise ParameterError(field, float(array[bad].flat[0]), allowed, "1")
     return array
 
 
 def check_plane_point(omega0, nu) -> tuple[np.ndarray, np.ndarray]:
-    """Validate dimensionless coordinates: ω0 > 0 (the bit must turn), ν >= 0."""
+    """Validate dimensionless coordinates: ω0 in OMEGA0_RANGE (the bit turns), ν in [0, NU_MAX]."""
     return (
-        _as_checked_array("omega0", omega0, strictly_positive=True),
-        _as_checked_array("nu", nu, strictly_positive=False),
+        _as_checked_array("omega0", omega0, *OMEGA0_RANGE),
+        _as_checked_array("nu", nu, 0.0, NU_MAX),
     )
 
 
@@ -53,8 +70,8 @@ def to_dimensional(omega0, nu, drillstring: DrillString | None = None):
 def to_dimensionless(rotation_speed, feed_velocity, drillstring: DrillString | None = None):
     """Return (ω0, ν) for dimensional (Ω0 [rad/s], V0 [m/s]); arrays broadcast."""
     ds = drillstring or DrillString()
-    rotation_speed = _as_checked_array("rotation_speed", rotation_speed, strictly_positive=True)
-    feed_velocity = _as_checked_array("feed_velocity", feed_velocity, strictly_positive=False)
+    rotation_speed = _as_checked_array("rotation_speed", rotation_speed, 0.0, math.inf, True)
+    feed_velocity = _as_checked_array("feed_velocity", feed_velocity, 0.0, math.inf)
     omega0 = rotation_speed / ds.torsional_natural_frequency
     nu = feed_velocity / ds.reference_velocity
     return _scalar_or_array(omega0), _scalar_or_array(nu)

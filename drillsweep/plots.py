@@ -11,6 +11,7 @@ import xarray as xr
 from matplotlib.colors import TwoSlopeNorm
 
 from .outputs import LABEL_COLOURS, LABEL_NAMES
+from .validation import ParameterError
 
 
 def plot_linear_stability(stability_map: xr.Dataset, ax=None):
@@ -42,15 +43,38 @@ def save_figure(ax, path) -> None:
     plt.close(ax.figure)
 
 
-def plot_map(stability_map: xr.Dataset, ax=None, *, title: str | None = None, legend=True):
-    """Label map of a sweep: one colour and legend entry per label, stationary boundary."""
+def as_label_map(stability_map) -> xr.Dataset:
+    """The map as a Dataset over (nu, omega0) with a ``label``; a clear error otherwise.
+
+    Takes a map Dataset (in any order of its dims) or its ``label`` DataArray.
+    """
+    if isinstance(stability_map, xr.DataArray):
+        stability_map = stability_map.to_dataset(name=stability_map.name or "label")
+    if not isinstance(stability_map, xr.Dataset) or "label" not in stability_map:
+        raise ParameterError(
+            "stability_map", type(stability_map).__name__, "a drillsweep map (a Dataset with label)"
+        )
+    if set(stability_map["label"].dims) != {"nu", "omega0"}:
+        raise ParameterError(
+            "stability_map", stability_map["label"].dims, "a label over the dims (nu, omega0)"
+        )
+    return stability_map.transpose("nu", "omega0", ...)
+
+
+def plot_map(stability_map, ax=None, *, title: str | None = None, legend=True):
+    """Label map of a sweep: one colour and legend entry per label, stationary boundary.
+
+    ``stability_map`` is a map (``xarray.open_dataset`` of a drillsweep map) or its
+    ``label``; the legend stands outside the axes, right of the map.
+    """
     from matplotlib.colors import BoundaryNorm, ListedColormap
     from matplotlib.patches import Patch
 
     from .maps import stationary_boundary
 
+    stability_map = as_label_map(stability_map)
     if ax is None:
-        _, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
+        _, ax = plt.subplots(figsize=(8.2, 4.5), constrained_layout=True)
     cmap = ListedColormap([LABEL_COLOURS[name] for name in LABEL_NAMES])
     norm = BoundaryNorm(np.arange(len(LABEL_NAMES) + 1) - 0.5, cmap.N)
     ax.pcolormesh(
@@ -61,8 +85,9 @@ def plot_map(stability_map: xr.Dataset, ax=None, *, title: str | None = None, le
         norm=norm,
         shading="nearest",
     )
-    for curve in stationary_boundary(stability_map):
-        ax.plot(curve[:, 0], curve[:, 1], color="k", lw=1.5)
+    if min(stability_map.sizes["nu"], stability_map.sizes["omega0"]) > 1:
+        for curve in stationary_boundary(stability_map):
+            ax.plot(curve[:, 0], curve[:, 1], color="k", lw=1.5)
     if legend:
         present = np.unique(stability_map["label"].values)
         handles = [
@@ -70,7 +95,10 @@ def plot_map(stability_map: xr.Dataset, ax=None, *, title: str | None = None, le
             for c in present
         ]
         handles.append(plt.Line2D([], [], color="k", lw=1.5, label="stationary boundary"))
-        ax.legend(handles=handles, loc="upper right", fontsize=7, framealpha=0.9)
+        ax.legend(
+            handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7,
+            frameon=False,
+        )  # fmt: skip
     ax.set_xlabel("ω0 = Ω0/ω_t [1]")
     ax.set_ylabel("ν = V0/v_ref [1]")
     ax.set_title(title or f"{stability_map.attrs.get('model', '')} model")

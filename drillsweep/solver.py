@@ -7,6 +7,7 @@ label and the window metrics.
 """
 
 import math
+import os
 import time
 from dataclasses import asdict, dataclass, fields
 
@@ -50,6 +51,10 @@ class SolverOptions:
     def __post_init__(self) -> None:
         check_real("solver.dt", self.dt, lower=0.0, lower_open=True, unit="s")
         check_real("solver.duration", self.duration, lower=0.0, lower_open=True, unit="s")
+        if self.dt > self.duration / 20:
+            raise ParameterError(
+                "solver.dt", self.dt, f"<= solver.duration / 20 = {self.duration / 20:g}", "s"
+            )
         check_real(
             "solver.window", self.window, lower=0.0, upper=self.duration, lower_open=True, unit="s"
         )
@@ -61,8 +66,10 @@ class SolverOptions:
             raise ParameterError("solver.window", self.window, "at least 10 steps", "s")
         check_choice("solver.integrator", self.integrator, INTEGRATORS)
         check_choice("solver.depth_of_cut", self.depth_of_cut, DEPTH_FORMULATIONS)
-        check_real("solver.kick", self.kick)
-        check_real("solver.axial_kick", self.axial_kick)
+        # Φ̇(0+) and U̇(0+) relative to Ω0 and V0 (a forced lift-off needs U̇ of -50 V0);
+        # far beyond these, every run diverges
+        check_real("solver.kick", self.kick, lower=0.0, upper=10.0)
+        check_real("solver.axial_kick", self.axial_kick, lower=-100.0, upper=100.0)
         check_real(
             "solver.stationary_tolerance", self.stationary_tolerance, lower=0.0, lower_open=True
         )
@@ -83,6 +90,26 @@ class SolverOptions:
         check_integer("solver.max_iterations", self.max_iterations, lower=1, upper=1000)
         if not isinstance(self.early_stop, bool):
             raise ParameterError("solver.early_stop", self.early_stop, "true or false")
+        self.check_memory(1)
+
+    @property
+    def buffer_bytes(self) -> int:
+        """Bytes of the buffers one run keeps: seven float64 histories and the flags."""
+        return (7 * 8 + 1) * (self.n_steps + 1)
+
+    def check_memory(self, workers: int) -> None:
+        """Raise unless ``workers`` runs' buffers fit in half of this machine's memory."""
+        budget = 0.5 * _physical_memory() / workers
+        if self.buffer_bytes > budget:
+            longest = budget / (7 * 8 + 1) * self.dt
+            raise ParameterError(
+                "solver.duration",
+                self.duration,
+                f"<= {longest:.4g} s at dt = {self.dt:g} s with {workers} worker(s): a run keeps "
+                f"{7 * 8 + 1} bytes per step, and the runs must fit in half of the "
+                f"{_physical_memory() / 2**30:.0f} GiB of memory",
+                "s",
+            )
 
     @property
     def n_steps(self) -> int:
@@ -107,6 +134,14 @@ class SolverOptions:
                 f"<= t_n0 / min_steps_per_delay = {limit:.4g} s at Ω0 = {rotation_speed:.4g} rad/s",
                 "s",
             )
+
+
+def _physical_memory() -> float:
+    """Bytes of memory of this machine (16 GiB where the system does not say)."""
+    try:
+        return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        return 16.0 * 2**30
 
 
 def split_options(model, options: dict) -> tuple[BitRockLaw, SolverOptions]:
@@ -159,6 +194,13 @@ class Simulator:
         law: BitRockLaw | None = None,
         options: SolverOptions | None = None,
     ):
+        for name, value, kind in (
+            ("drillstring", drillstring, DrillString),
+            ("model", law, BitRockLaw),
+            ("options", options, SolverOptions),
+        ):
+            if value is not None and not isinstance(value, kind):
+                raise ParameterError(name, value, f"a {kind.__name__} (or None for the default)")
         self.drillstring = drillstring or DrillString()
         self.law = law or OriginalLaw()
         self.options = options or SolverOptions()
@@ -267,9 +309,10 @@ class Simulator:
         with np.errstate(all="ignore"):
             status = self._kernel(*arguments)
         self.kernel_seconds += time.perf_counter() - start
-        if status != layout.OK:
-            metrics[layout.M_STEPS + 2 :] = np.nan
-            metrics[layout.M_D0] = steady.depth_of_cut
+        if status != layout.OK:  # the window statistics of a failed run are not numbers
+            kept = metrics[[layout.M_STEPS, layout.M_TIME, layout.M_D0]]
+            metrics[:] = np.nan
+            metrics[[layout.M_STEPS, layout.M_TIME, layout.M_D0]] = kept
         self._last = (float(omega0), float(nu), steady, int(metrics[layout.M_STEPS]))
         label = classify(
             status,

@@ -64,8 +64,8 @@ def _checksum(arrays: dict, fingerprint: str) -> str:
 
 
 def _host_checksum(checksum: str, host: str) -> str:
-    # a member of its own, so that the arrays' checksum stays what earlier versions
-    # wrote and read: they ignore the two host members, and read these tiles as before
+    # a member of its own beside the arrays' checksum, so that a tile without a host (the
+    # format before hosts were recorded) keeps a valid checksum of its arrays
     return hashlib.sha256(f"{checksum}\nhost\n{host}".encode()).hexdigest()
 
 

@@ -18,6 +18,7 @@ import functools
 import hashlib
 import json
 import math
+import os
 import signal
 import sys
 import tempfile
@@ -38,6 +39,7 @@ from .config import drillstring_from_config, section
 from .laws import BitRockLaw, make_law
 from .outputs import LABEL_NAMES, N_METRICS
 from .parameters import DrillString
+from .plane import NU_MAX, OMEGA0_RANGE
 from .solver import Simulator, SolverOptions
 from .storage import UNKNOWN_HOST, load_tiles, save_tile
 from .validation import ParameterError, check_choice, check_integer, check_real
@@ -152,8 +154,12 @@ class SweepSpec:
 
 def _grid_axis(name: str, low, high, count) -> np.ndarray:
     count = check_integer(f"grid.n_{name}", count, lower=1, upper=100_000)
-    low = check_real(f"grid.{name}_min", low, lower=0.0, lower_open=True)
-    high = check_real(f"grid.{name}_max", high, lower=0.0, lower_open=True)
+    # the operating window of plane.py (ν > 0: a sweep simulates every point)
+    bounds = {"lower": OMEGA0_RANGE[0], "upper": OMEGA0_RANGE[1]}
+    if name == "nu":
+        bounds = {"lower": 0.0, "lower_open": True, "upper": NU_MAX}
+    low = check_real(f"grid.{name}_min", low, **bounds)
+    high = check_real(f"grid.{name}_max", high, **bounds)
     if count > 1 and not high > low:
         raise ParameterError(f"grid.{name}_max", high, f"> grid.{name}_min = {low}")
     if count == 1 and high != low:
@@ -174,9 +180,19 @@ def sweep_spec(cfg: DictConfig) -> SweepSpec:
     solver.check_point(float(omega0.max()), float(nu.min()), drillstring)
     parallel = section(cfg, "parallel")
     check_choice("parallel.backend", parallel["backend"], BACKENDS)
-    n_jobs = check_integer("parallel.n_jobs", parallel["n_jobs"], lower=1, upper=1024)
+    if parallel["backend"] == "loky":
+        cores = os.cpu_count() or 1
+        n_jobs = check_integer("parallel.n_jobs", parallel["n_jobs"], lower=1, upper=cores)
+        if parallel["address"]:
+            raise ParameterError(
+                "parallel.address", parallel["address"], "unset unless parallel.backend = dask"
+            )
+    else:
+        n_jobs = check_integer("parallel.n_jobs", parallel["n_jobs"], lower=1, upper=1024)
     tile_size = check_integer("parallel.tile_size", parallel["tile_size"], lower=1)
+    solver.check_memory(n_jobs if parallel["backend"] == "loky" else 1)
     output = section(cfg, "output")
+    check_output_path("output.path", output["path"], bool(output.get("overwrite", False)))
     return SweepSpec(
         physics=Physics(drillstring, law, solver),
         omega0=omega0,
@@ -190,6 +206,38 @@ def sweep_spec(cfg: DictConfig) -> SweepSpec:
         run_root=Path(output["run_dir"]),
         config_yaml=OmegaConf.to_yaml(cfg, resolve=True),
     )
+
+
+def check_output_path(field: str, path, overwrite: bool) -> Path:
+    """Raise unless ``path`` names a file a map can be written to without losing anything.
+
+    An existing file is replaced only if it is a drillsweep map, or ``overwrite`` is set.
+    """
+    if not isinstance(path, str) or not path.strip():
+        raise ParameterError(field, path, "a file path ending in .nc")
+    target = Path(path)
+    if target.suffix != ".nc":
+        raise ParameterError(field, path, "a file path ending in .nc")
+    if target.is_dir():
+        raise ParameterError(field, path, "a file path ending in .nc, not a directory")
+    if target.exists() and not overwrite and not _is_drillsweep_map(target):
+        raise ParameterError(
+            field,
+            path,
+            "a new file or a drillsweep map (this file is neither; set output.overwrite=true "
+            "to replace it)",
+        )
+    return target
+
+
+def _is_drillsweep_map(path: Path) -> bool:
+    try:
+        import netCDF4
+
+        with netCDF4.Dataset(path) as data:
+            return str(getattr(data, "title", "")).startswith("drillsweep stability map")
+    except (OSError, RuntimeError, ValueError):
+        return False
 
 
 def plan_tiles(todo: np.ndarray, tile_size: int, n_jobs: int = 1) -> list[np.ndarray]:
@@ -282,12 +330,34 @@ class SweepSummary:
         )
 
 
+DASK_CONNECT_SECONDS = 10  # how long to wait for a Dask scheduler before refusing it
+
+
+def _connect(address: str):
+    """A Dask client of the scheduler at ``address``, or a ParameterError naming it."""
+    from dask.distributed import Client
+
+    try:
+        return Client(address, timeout=f"{DASK_CONNECT_SECONDS}s")
+    except (OSError, TimeoutError, ValueError) as error:
+        raise ParameterError(
+            "parallel.address",
+            address,
+            f"the address of a running Dask scheduler (none answered within "
+            f"{DASK_CONNECT_SECONDS} s: {type(error).__name__})",
+        ) from None
+
+
 def _backend_context(spec: SweepSpec):
     if spec.backend == "dask":
+        import logging
+
         from dask.distributed import Client, LocalCluster
 
+        # distributed's INFO lines (workers starting and stopping) bury the summary
+        logging.getLogger("distributed").setLevel(logging.WARNING)
         if spec.address:
-            client = Client(spec.address)
+            client = _connect(spec.address)
         else:
             cluster = LocalCluster(
                 n_workers=spec.n_jobs, threads_per_worker=1, processes=True, dashboard_address=None
@@ -395,6 +465,8 @@ def execute(
     start = time.perf_counter()
     _check_writable("output.run_dir", spec.run_dir)
     _check_writable("output.path", spec.output_path.parent)
+    if spec.backend == "dask" and spec.address:
+        _connect(spec.address).close()  # refused now, before any work, if nothing answers
     for message in _previous_configurations(spec):
         warnings.warn(message, stacklevel=2)
     (spec.run_dir / "config.yaml").write_text(spec.config_yaml)
@@ -508,12 +580,15 @@ def _save(spec: SweepSpec, indices, statuses, metrics, host) -> None:
         ) from error
 
 
-def run(cfg: DictConfig, *, on_tile: Callable[[int], None] | None = None):
-    """Validate, compute (resuming from saved tiles), and write the map; return it."""
+def run(cfg: DictConfig, *, on_tile: Callable[[int], None] | None = None, spec=None):
+    """Validate, compute (resuming from saved tiles), and write the map; return it.
+
+    ``spec`` is ``sweep_spec(cfg)`` where the caller validated it already.
+    """
     from .maps import build_map
     from .storage import write_dataset
 
-    spec = sweep_spec(cfg)
+    spec = spec or sweep_spec(cfg)
     merged, summary = execute(spec, on_tile=on_tile)
     stability_map = build_map(spec, merged)
     try:
@@ -525,3 +600,19 @@ def run(cfg: DictConfig, *, on_tile: Callable[[int], None] | None = None):
             "recomputed)"
         ) from error
     return stability_map, summary, spec
+
+
+def sweep_map(*overrides: str, progress: bool = False):
+    """Run a sweep from Python, with the command line's overrides; return its map.
+
+    ``sweep_map("model=original", "grid=quick", "output.path=/tmp/m.nc")`` is
+    ``python -m drillsweep`` with those overrides (saved tiles are resumed as there).
+    """
+    from hydra import compose, initialize_config_dir
+
+    from .config import CONFIG_DIR
+
+    with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
+        cfg = compose("config", overrides=[f"parallel.progress={progress}", *overrides])
+    stability_map, _, _ = run(cfg)
+    return stability_map

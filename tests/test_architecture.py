@@ -105,13 +105,23 @@ def test_the_library_never_imports_the_command_lines():
     assert {m: t for m, t in offenders.items() if t} == {}
 
 
+def _is_main_guard(node) -> bool:
+    return (
+        isinstance(node, ast.If)
+        and isinstance(node.test, ast.Compare)
+        and isinstance(node.test.left, ast.Name)
+        and node.test.left.id == "__name__"
+    )
+
+
 @pytest.mark.parametrize("path", sorted(PACKAGE.rglob("*.py")), ids=lambda p: p.name)
-def test_no_library_module_defines_a_main(path):
+def test_no_library_module_defines_a_main_or_runs_as_a_script(path):
     if "cli" in path.relative_to(PACKAGE).parts or path.name == "__main__.py":
         return
     tree = ast.parse(path.read_text())
     names = {node.name for node in tree.body if isinstance(node, ast.FunctionDef)}
     assert "main" not in names
+    assert not any(_is_main_guard(node) for node in tree.body)
 
 
 def test_the_numerics_never_import_the_sweep_maps_or_plots():

@@ -311,7 +311,8 @@ def test_surface_node_index_wraps_exactly_and_stays_in_the_array():
 
 
 def test_a_diverging_run_of_the_surface_formulation_fails_with_a_status():
+    stiff = DrillString(axial_stiffness=1e12)  # diverges within a few steps
     label, metrics = simulate_point(
-        6.0, 1.0, depth_of_cut="surface", kick=1e308, duration=2.0, window=1.0
+        6.0, 1.0, drillstring=stiff, depth_of_cut="surface", duration=2.0, window=1.0
     )
     assert label == "failed"

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 import xarray as xr
 from conftest import FAST, outputs
+from hydra.core.config_store import ConfigStore
 from numba import njit
 
 from drillsweep import DrillString, rightmost_root, simulate, stationary_drilling
@@ -81,6 +82,9 @@ def toy_registered():
     register_law_config(ToyLaw, as_option=True)  # the config: model=toy
     yield
     LAWS.pop("toy")
+    repository = ConfigStore.instance().repo["model"]
+    for name in ("toy.yaml", "toy_schema.yaml"):
+        repository.pop(name, None)
 
 
 def _sweep(composer, tmp_path, name, *overrides):

@@ -39,9 +39,15 @@ def test_the_kernel_layout_has_an_index_for_every_metric():
 
 
 def test_a_run_writes_every_metric_and_simulate_names_each_with_its_unit():
-    result = Simulator().run(6.0, 1.0)
-    assert np.all(np.isfinite(result.metrics)), [
-        m.name for m, v in zip(METRICS, result.metrics, strict=True) if not np.isfinite(v)
+    # the kernel itself, on metrics that start as NaN: every entry must be written
+    simulator = Simulator()
+    simulator.compile()
+    par, opt, nodes, _ = simulator._pack(6.0, 1.0)
+    simulator._surface = np.empty(nodes)
+    metrics = np.full(N_METRICS, np.nan)
+    assert simulator._kernel(*simulator._arguments(par, opt, metrics)) == layout.OK
+    assert np.all(np.isfinite(metrics)), [
+        m.name for m, v in zip(METRICS, metrics, strict=True) if not np.isfinite(v)
     ]
     run = simulate(6.0, 1.0, duration=12.0, window=5.0)
     for metric in METRICS:
@@ -50,9 +56,9 @@ def test_a_run_writes_every_metric_and_simulate_names_each_with_its_unit():
 
 
 def test_every_label_has_a_colour_and_the_flags_list_every_label():
-    assert len(LABELS) == len(LABEL_COLOURS) == len(LABEL_NAMES)
+    assert len({to_hex(label.colour) for label in LABELS}) == len(LABELS)  # distinct colours
     for label in LABELS:
-        assert to_hex(label.colour) and label.definition
+        assert label.definition
     attrs = cf_attributes()
     assert attrs["flag_meanings"].split() == list(LABEL_NAMES)
     assert list(attrs["flag_values"]) == list(range(len(LABEL_NAMES)))
@@ -68,7 +74,7 @@ def test_map_variables_come_from_metrics_and_carry_their_units(serial_map):
         assert serial_map[name].attrs["units"] == METRICS[METRIC_INDEX[metric_name]].unit
     for name, top, bottom, unit, _ in HALF_RANGES:
         assert serial_map[name].attrs["units"] == unit
-        assert METRIC_INDEX[top] != METRIC_INDEX[bottom]
+        assert METRICS[METRIC_INDEX[top]].unit == METRICS[METRIC_INDEX[bottom]].unit == unit
     for name in serial_map.data_vars:
         assert "long_name" in serial_map[name].attrs, name
 

@@ -263,7 +263,7 @@ def _old_checksum(arrays, fingerprint):
     return digest.hexdigest()
 
 
-def test_a_tile_saved_before_hosts_were_recorded_is_valid_and_counts_as_unknown(tmp_path):
+def test_a_tile_without_a_host_is_valid_and_counts_as_unknown(tmp_path):
     arrays = {
         "indices": np.array([0, 2]),
         "statuses": np.zeros(2, dtype=np.int8),
@@ -305,7 +305,7 @@ def test_a_host_that_cannot_be_stored_unchanged_is_refused(tmp_path, host):
         )  # fmt: skip
 
 
-def test_a_change_of_a_label_rule_relabels_saved_tiles_without_simulating(tmp_path, reference):
+def test_a_change_of_a_label_rule_relabels_saved_tiles_without_simulating(tmp_path):
     first, summary, _ = run(_cfg(tmp_path, "parallel.n_jobs=1"))
     assert summary.computed_points == first.label.size
     # a looser stationary tolerance: same fingerprint, so the same tiles, labelled anew

@@ -1,14 +1,20 @@
-"""``python -m drillsweep [overrides]``: one sweep configured by Hydra.
+"""``drillsweep [overrides]`` (or ``python -m drillsweep``): one sweep configured by Hydra.
 
 Examples::
 
-    python -m drillsweep                                  # default grid, improved model
-    python -m drillsweep grid.n_omega0=200 model=original
-    python -m drillsweep -m model=original,improved       # both models (Hydra multirun)
-    python -m drillsweep parallel=dask parallel.address=tcp://HOST:PORT
+    drillsweep                                       # default grid, improved model
+    drillsweep grid.n_omega0=200 model=original
+    drillsweep -m model=original,improved            # both models (Hydra multirun)
+    drillsweep parallel=dask parallel.address=tcp://HOST:PORT
+
+Warnings and the summary are printed on one line each and written to a log beside the
+map (``output.path`` with the suffix ``.log``); Hydra writes no folders of its own.
 """
 
+import logging
 import sys
+import warnings
+from pathlib import Path
 
 import hydra
 from omegaconf import DictConfig
@@ -16,28 +22,81 @@ from omegaconf import DictConfig
 from ..config import CONFIG_DIR
 from ..validation import ParameterError
 
+log = logging.getLogger("drillsweep")
+log.addHandler(logging.NullHandler())  # the log file only; stderr gets the one-line messages
+log.propagate = False
+
+
+def _one_line_warnings() -> None:
+    """Warnings as one line each, ``drillsweep: warning: ...``, also into the log."""
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        text = " ".join(str(message).split())
+        print(f"drillsweep: warning: {text}", file=sys.stderr)
+        log.warning(text)
+
+    warnings.showwarning = show
+
+
+def _log_beside(map_path: Path) -> logging.Handler | None:
+    """Append the sweep's log to ``map_path`` with the suffix .log."""
+    try:
+        path = Path(map_path).with_suffix(".log")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        handler = logging.FileHandler(path)
+    except (OSError, ValueError):
+        return None  # the sweep itself reports an unwritable output, naming the field
+    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
+    log.addHandler(handler)
+    log.setLevel(logging.INFO)
+    return handler
+
+
+def _refuse_schemas() -> None:
+    """The internal ``*_schema`` options are not presets: refuse ``model=original_schema``."""
+    from hydra.core.hydra_config import HydraConfig
+
+    for group, choice in HydraConfig.get().runtime.choices.items():
+        if isinstance(choice, str) and choice.endswith("_schema") and "/" not in group:
+            raise ParameterError(group, choice, "a preset (drillsweep presets lists them)")
+
+
+def _fail(message: str, status: int) -> None:
+    print(f"drillsweep: {message}", file=sys.stderr)
+    log.error(message)
+    sys.exit(status)
+
 
 @hydra.main(config_path=str(CONFIG_DIR), config_name="config", version_base=None)
 def main(cfg: DictConfig) -> None:
-    from ..sweep import SweepError, run
+    from ..sweep import SweepError, run, sweep_spec
 
+    _one_line_warnings()
+    handler = None
     try:
-        stability_map, summary, spec = run(cfg)
+        _refuse_schemas()
+        spec = sweep_spec(cfg)  # everything validated before a log or a tile is written
+        handler = _log_beside(spec.output_path)
+        log.info("sweep started: %s", " ".join(sys.argv[1:]) or "(defaults)")
+        stability_map, summary, spec = run(cfg, spec=spec)
     except ParameterError as error:
-        print(f"drillsweep: invalid configuration: {error}", file=sys.stderr)
-        sys.exit(2)
+        _fail(f"invalid configuration: {error}", 2)
     except SweepError as error:
-        print(f"drillsweep: {error}", file=sys.stderr)
-        sys.exit(1)
+        _fail(str(error), 1)
     except KeyboardInterrupt:
-        print(
-            "drillsweep: interrupted; every finished tile is saved, run the same command "
-            "again to resume",
-            file=sys.stderr,
+        _fail(
+            "interrupted; every finished tile is saved, run the same command again to resume",
+            130,
         )
-        sys.exit(130)
-    print(summary)
-    print(f"map written to {spec.output_path} (tiles in {spec.run_dir})")
+    finally:
+        if handler is not None:
+            handler.flush()
+    for line in (str(summary), f"map written to {spec.output_path} (tiles in {spec.run_dir})"):
+        print(line)
+        log.info(line)
+    if handler is not None:
+        log.removeHandler(handler)
+        handler.close()
 
 
 if __name__ == "__main__":

@@ -13,16 +13,19 @@ Validation, configuration and I/O live in ``solver.py``. The law's kernel functi
 formulation (``delay.py``, ``surface.py``) are closed over and inlined, so the step loop
 has no branch on any of them, and only the chosen combination is compiled.
 
-Compilation: every part is inlined into the one compiled function (``inline="always"``),
-so its arithmetic does not depend on which other functions happen to be in numba's cache
-(a helper loaded from the cache as object code cannot be inlined by LLVM; one compiled in
-the same process can). The kernel is compiled without numba's reference-counted runtime
-(``_nrt=False``, a flag of numba's ``jit`` that is not part of its documented API): it
-allocates nothing, and with the runtime on, every array handed to a helper in the step
-loop costs atomic reference-count updates. It lets the compiler fuse a multiplication and
-an addition into one instruction with a single rounding (``fastmath={"contract"}``,
-LLVM's ``contract`` flag, and none of the other fast-math licences): that changes results
-by rounding only and took 10-15 % off the improved law's step.
+Compilation: the parts are inlined into the one compiled function (``inline="always"``);
+the few helpers that are not (``delay._hermite``, ``delay._hermite_slope``, ``rk4``'s
+stage and ``statistics.window_statistics``) are compiled with it, in the same process,
+and never cached apart, so the kernel's arithmetic does not depend on which other
+functions happen to be in numba's cache (a helper loaded from the cache as object code
+cannot be inlined by LLVM; one compiled in the same process can). The kernel is compiled
+without numba's reference-counted runtime (``_nrt=False``, a flag of numba's ``jit``
+that is not part of its documented API): it allocates nothing, and with the runtime on,
+every array handed to a helper in the step loop costs atomic reference-count updates. It
+lets the compiler fuse a multiplication and an addition into one instruction with a
+single rounding (``fastmath={"contract"}``, LLVM's ``contract`` flag, and none of the
+other fast-math licences): that changes results by rounding only and took 10-15 % off
+the improved law's step.
 
 Caching: numba keys its cache of a closure by a pickle of the closed-over values, which
 for compiled functions holds a fresh identifier in every process, so a closure would be
@@ -43,6 +46,7 @@ from pathlib import Path
 
 from numba import njit
 from numba.core.caching import FunctionCache
+from numba.core.compiler_lock import global_compiler_lock
 
 from . import contacts, delay, linear_acceleration, rk4, statistics, surface
 from .layout import (
@@ -246,9 +250,11 @@ def _assemble(law, integrator, depth):
 
 
 def _digest(paths) -> str:
+    """SHA-256 of the files, each named by its folder and name, in that order."""
     digest = hashlib.sha256()
-    for path in sorted(paths):
-        digest.update(path.name.encode() + path.read_bytes())
+    for path in sorted(paths, key=lambda p: (p.parent.name, p.name)):
+        digest.update(f"{path.parent.name}/{path.name}".encode())
+        digest.update(path.read_bytes())
     return digest.hexdigest()
 
 
@@ -258,18 +264,36 @@ _PACKAGE = Path(__file__).resolve().parent.parent
 # sources in between would file this process's code under the key of the edited one
 PACKAGE_DIGEST = _digest(
     [*_PACKAGE.glob("numerics/*.py"), *_PACKAGE.glob("laws/*.py"), _PACKAGE / "outputs.py"]
-)
+)  # fmt: skip
+
+
+_DIGESTED = {
+    path.resolve()
+    for path in [
+        *_PACKAGE.glob("numerics/*.py"),
+        *_PACKAGE.glob("laws/*.py"),
+        _PACKAGE / "outputs.py",
+    ]
+}
+_MODULE_DIGESTS: dict = {}  # the digest of a module outside those, taken at its first use
 
 
 def _parts_digest(law_parts) -> str:
-    """The package's digest, and that of any module outside it a law's functions come from."""
-    files = set()
+    """The package's digest, and that of every other module a law's functions come from.
+
+    Functions that a law's functions call, rather than hold, are covered only if their
+    module is one of the digested ones or holds one of the law's functions.
+    """
+    digests = []
     for value in vars(law_parts).values():
         module = sys.modules.get(getattr(getattr(value, "py_func", value), "__module__", ""))
         path = getattr(module, "__file__", None)
-        if path and Path(path).resolve().parent.parent != _PACKAGE:
-            files.add(Path(path))
-    return hashlib.sha256((PACKAGE_DIGEST + _digest(files)).encode()).hexdigest()
+        if path and Path(path).resolve() not in _DIGESTED:
+            resolved = Path(path).resolve()
+            if resolved not in _MODULE_DIGESTS:
+                _MODULE_DIGESTS[resolved] = _digest([resolved])
+            digests.append(_MODULE_DIGESTS[resolved])
+    return hashlib.sha256((PACKAGE_DIGEST + "".join(sorted(set(digests)))).encode()).hexdigest()
 
 
 _KERNELS: dict = {}
@@ -304,16 +328,17 @@ def compile_kernel(dispatcher, args, announce=None) -> tuple[float, bool]:
     """
     start = time.perf_counter()
     signature = tuple(dispatcher.typeof_pyval(arg) for arg in args)
-    if signature in dispatcher.overloads:
-        return 0.0, False
-    cached = dispatcher._cache.load_overload(signature, dispatcher.targetctx)
-    if cached is not None:
-        dispatcher.targetctx.insert_user_function(
-            cached.entry_point, cached.fndesc, [cached.library]
-        )
-        dispatcher.add_overload(cached)
-        return time.perf_counter() - start, False
-    if announce is not None:
-        announce("compiling the kernel for this configuration (first run only)")
-    dispatcher.compile(signature)
+    with global_compiler_lock:
+        if signature in dispatcher.overloads:
+            return 0.0, False
+        cached = dispatcher._cache.load_overload(signature, dispatcher.targetctx)
+        if cached is not None:
+            dispatcher.targetctx.insert_user_function(
+                cached.entry_point, cached.fndesc, [cached.library]
+            )
+            dispatcher.add_overload(cached)
+            return time.perf_counter() - start, False
+        if announce is not None:
+            announce("compiling the kernel for this configuration (first run only)")
+        dispatcher.compile(signature)
     return time.perf_counter() - start, True

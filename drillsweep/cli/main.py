@@ -1,0 +1,88 @@
+"""``drillsweep`` (and ``python -m drillsweep``): the sweep, and the commands beside it.
+
+drillsweep [OVERRIDES ...]        a sweep configured by Hydra (cli/sweep.py)
+drillsweep summary MAP.nc         model, grid, counts per label, boundary, provenance
+drillsweep plot OUT MAP.nc ...    Fig. 5 from saved maps (one per model)
+drillsweep presets                the options of every config group
+drillsweep linear [...]           the linear-stability map (cli/linear.py)
+drillsweep --version              drillsweep's version, and numba's
+"""
+
+import sys
+
+from .. import __version__
+from ..validation import ParameterError
+
+
+def _version(argv) -> None:
+    import numba
+
+    print(f"drillsweep {__version__} (numba {numba.__version__})")
+
+
+def _summary(argv) -> None:
+    import argparse
+
+    from ..maps import summarize
+    from ..storage import open_map
+
+    parser = argparse.ArgumentParser(prog="drillsweep summary", description="summarise maps")
+    parser.add_argument("maps", nargs="+", help="NetCDF maps written by drillsweep")
+    args = parser.parse_args(argv)
+    for path in args.maps:
+        try:
+            stability_map = open_map(path)
+        except (OSError, ValueError) as error:
+            raise ParameterError("map", path, f"a readable NetCDF map ({error})") from None
+        print(f"{path}:")
+        print(summarize(stability_map))
+
+
+def _presets(argv) -> None:
+    from ..config import CONFIG_DIR
+
+    for group in sorted(p for p in CONFIG_DIR.iterdir() if p.is_dir()):
+        options = sorted(f.stem for f in group.glob("*.yaml"))
+        prefix = "+" if group.name == "experiment" else ""
+        print(f"{prefix}{group.name}: {', '.join(options)}")
+
+
+def _plot(argv) -> None:
+    from .plot import main as plot_main
+
+    plot_main(argv)
+
+
+def _linear(argv) -> None:
+    from .linear import main as linear_main
+
+    linear_main(argv)
+
+
+COMMANDS = {
+    "summary": _summary,
+    "plot": _plot,
+    "presets": _presets,
+    "linear": _linear,
+    "--version": _version,
+    "-V": _version,
+}
+
+
+def main(argv=None) -> None:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] in COMMANDS:
+        try:
+            COMMANDS[argv[0]](argv[1:])
+        except ParameterError as error:
+            print(f"drillsweep: invalid input: {error}", file=sys.stderr)
+            sys.exit(2)
+        return
+    from .sweep import main as sweep_main
+
+    sys.argv = [sys.argv[0], *argv]
+    sweep_main()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,65 @@
+"""The kernel's cache: one entry per configuration, keyed by its parts and their sources.
+
+The key must change with every source the compiled code comes from, never with what
+only the labels read, and a second process must load the kernel, not compile it.
+"""
+
+import os
+import subprocess
+import sys
+
+from drillsweep import sweep
+from drillsweep.laws import ImprovedLaw, OriginalLaw
+from drillsweep.numerics import kernel
+from drillsweep.solver import Simulator
+
+
+def test_each_configuration_has_a_kernel_of_its_own_with_its_own_key():
+    keys = set()
+    for law in (OriginalLaw(), ImprovedLaw(), ImprovedLaw(sawtooth="unity")):
+        for integrator in kernel.INTEGRATORS:
+            for formulation in kernel.FORMULATIONS:
+                dispatcher = kernel.kernel_for(law.parts, integrator, formulation, law.kernel_key())
+                keys.add(dispatcher._cache._key)
+    assert len(keys) == 3 * len(kernel.INTEGRATORS) * len(kernel.FORMULATIONS)
+
+    assert all(key.endswith(kernel._parts_digest(OriginalLaw().parts)) for key in keys if
+               key.startswith("original/"))  # fmt: skip
+
+
+def test_the_digest_follows_every_source_of_the_compiled_code(tmp_path):
+    sources = sorted(kernel._DIGESTED)
+    copies = []
+    for path in sources:
+        copy = tmp_path / path.parent.name / path.name
+        copy.parent.mkdir(exist_ok=True)
+        copy.write_bytes(path.read_bytes())
+        copies.append(copy)
+    assert kernel._digest(copies) == kernel.PACKAGE_DIGEST
+    for copy in copies:  # one byte more in any source: another digest
+        original = copy.read_bytes()
+        copy.write_bytes(original + b"\n")
+        assert kernel._digest(copies) != kernel.PACKAGE_DIGEST, copy.name
+        copy.write_bytes(original)
+
+
+def test_the_label_rules_are_not_part_of_the_numerics_digest():
+    root = sweep.Path(sweep.__file__).parent
+    covered = {p.resolve() for pattern in sweep.NUMERICS_SOURCES for p in root.glob(pattern)}
+    assert (root / "labels.py").resolve() not in covered
+    assert (root / "numerics" / "kernel.py").resolve() in covered
+
+
+def test_a_second_process_loads_the_kernel_instead_of_compiling_it(tmp_path):
+    probe = (
+        "from drillsweep.solver import Simulator; "
+        "print('compiled' if Simulator().compile() else 'loaded')"
+    )
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    first, second = (
+        subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True)
+        for _ in range(2)
+    )
+    assert first.stdout.strip() == "compiled", first.stderr
+    assert second.stdout.strip() == "loaded", second.stderr
+    assert Simulator().run(6.0, 1.0).label == 0
