@@ -18,7 +18,7 @@ install: $(STAMP) ## create .venv with drillsweep and its dev tools (only when m
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev]'
+	$(PY) -m pip install --quiet --quiet -e '.[dev]'
 	touch $(STAMP)
 
 test: install ## run the test suite
@@ -45,7 +45,7 @@ paper: install ## reproduce the paper into results/paper/ (Fig. 5 at 200 x 200: 
 
 # the peer solver of the benchmarks (jitcdde, compiles C with the system's compiler)
 $(BENCH_STAMP): $(STAMP)
-	$(PY) -m pip install --quiet -e '.[dev,bench]'
+	$(PY) -m pip install --quiet --quiet -e '.[dev,bench]'
 	touch $(BENCH_STAMP)
 
 bench: $(BENCH_STAMP) ## run the benchmarks (about 5 min), write results/bench.json

@@ -152,6 +152,31 @@ class SweepSpec:
         return omega0.ravel(), nu.ravel()
 
 
+# solver options that only some settings read: (option, read only where, predicate)
+_SURFACE = ("solver.depth_of_cut = surface", lambda s: s.depth_of_cut == "surface")
+_IMPLICIT = ("solver.integrator = linear_acceleration", lambda s: s.integrator != "rk4")
+_EARLY = ("solver.early_stop = true", lambda s: s.early_stop)
+_READ_ONLY_WHERE = (
+    ("surface_nodes_per_step", *_SURFACE),
+    ("iteration_tolerance", *_IMPLICIT),
+    ("max_iterations", *_IMPLICIT),
+    ("early_stop_tolerance", *_EARLY),
+    ("check_interval", *_EARLY),
+)
+
+
+def _warn_of_ignored_settings(solver: SolverOptions) -> None:
+    """Warn of a solver option set away from its default where nothing reads it."""
+    default = SolverOptions()
+    for name, where, read in _READ_ONLY_WHERE:
+        if getattr(solver, name) != getattr(default, name) and not read(solver):
+            warnings.warn(
+                f"solver.{name} = {getattr(solver, name)!r} is ignored: it is read only "
+                f"where {where}",
+                stacklevel=3,
+            )
+
+
 def _grid_axis(name: str, low, high, count) -> np.ndarray:
     count = check_integer(f"grid.n_{name}", count, lower=1, upper=100_000)
     # the operating window of plane.py (ν > 0: a sweep simulates every point)
@@ -173,6 +198,7 @@ def sweep_spec(cfg: DictConfig) -> SweepSpec:
     model = section(cfg, "model")
     law = make_law(model.pop("name"), **model)
     solver = SolverOptions(**section(cfg, "solver"))
+    _warn_of_ignored_settings(solver)
     grid = section(cfg, "grid")
     omega0 = _grid_axis("omega0", grid["omega0_min"], grid["omega0_max"], grid["n_omega0"])
     nu = _grid_axis("nu", grid["nu_min"], grid["nu_max"], grid["n_nu"])
