@@ -93,9 +93,13 @@ class SolverOptions:
         self.check_memory(1)
 
     @property
-    def buffer_bytes(self) -> int:
-        """Bytes of the buffers one run keeps: seven float64 histories and the flags."""
-        return (7 * 8 + 1) * (self.n_steps + 1)
+    def buffer_bytes(self) -> float:
+        """Bytes of the buffers one run keeps: seven float64 histories and the flags.
+
+        Computed in floating point, so that a step far too small for the duration is
+        refused by ``check_memory`` rather than overflowing an integer.
+        """
+        return (7 * 8 + 1) * (self.duration / self.dt + 1.0)
 
     def check_memory(self, workers: int) -> None:
         """Raise unless ``workers`` runs' buffers fit in half of this machine's memory."""

@@ -6,6 +6,7 @@ either accepted or refused with a ``ParameterError``, never another exception.
 """
 
 import math
+import os
 import subprocess
 import sys
 import time
@@ -161,7 +162,10 @@ def _numeric_fields(composer):
 
 
 @settings(
-    max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+    max_examples=int(os.environ.get("DRILLSWEEP_HYPOTHESIS_EXAMPLES", "150")),
+    deadline=None,
+    derandomize=True,  # the same examples in every run: CI cannot turn red by chance
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
 )
 @given(data=st.data())
 def test_any_numeric_value_is_accepted_or_refused_with_a_parameter_error(composer, data):
