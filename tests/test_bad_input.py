@@ -10,6 +10,7 @@ import os
 import subprocess
 import sys
 import time
+import warnings
 
 import numpy as np
 import pytest
@@ -58,6 +59,21 @@ def test_the_command_line_refuses_bad_input_in_one_line(tmp_path, overrides, fie
     assert f"{field} = " in lines[0]
     assert seconds < 30
     assert not list((tmp_path).glob("runs/*/tile-*"))  # nothing was computed
+
+
+@pytest.mark.parametrize(
+    ("override", "named"),
+    [
+        ("model=model_schema", "model/model_schema"),
+        ("solver.dt=abc", "solver.dt"),
+        ("grid.n_omega=3", "grid.n_omega"),
+    ],
+)
+def test_a_key_or_value_hydra_cannot_compose_is_one_line_too(tmp_path, override, named):
+    done, _ = _cli(tmp_path, override)
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    lines = [line for line in done.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and named in lines[0]
 
 
 def test_an_existing_file_that_is_not_a_map_is_never_overwritten(tmp_path):
@@ -182,7 +198,9 @@ def test_any_numeric_value_is_accepted_or_refused_with_a_parameter_error(compose
     except ConfigCompositionException:  # Hydra refuses a value of the wrong type, naming it
         return
     try:
-        sweep_spec(cfg)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # of settings the configuration ignores
+            sweep_spec(cfg)
     except ParameterError:
         pass
 

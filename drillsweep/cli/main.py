@@ -78,10 +78,35 @@ def main(argv=None) -> None:
             print(f"drillsweep: invalid input: {error}", file=sys.stderr)
             sys.exit(2)
         return
+    _check_composition(argv)
     from .sweep import main as sweep_main
 
     sys.argv = [sys.argv[0], *argv]
     sweep_main()
+
+
+def _check_composition(argv) -> None:
+    """Compose the overrides of a single run first, so that a misspelt key, an unknown
+    preset or a value of the wrong type is one line and exit status 2, as any other bad
+    input (Hydra's own report is several lines and status 1). Runs with Hydra's flags or
+    ``hydra.*`` overrides, and multiruns, are left to Hydra."""
+    if any(arg.startswith(("-", "hydra.", "+hydra")) for arg in argv):
+        return
+    from hydra import compose, initialize_config_dir
+    from hydra.errors import HydraException
+
+    from ..config import CONFIG_DIR
+
+    try:
+        with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
+            compose("config", overrides=list(argv))
+    except HydraException as error:
+        message = str(error).split("Config search path")[0]
+        if error.__cause__ is not None:  # the reason, e.g. the value's type
+            message += f": {str(error.__cause__).splitlines()[0]}"
+        message = " ".join(message.split())
+        print(f"drillsweep: invalid configuration: {message}", file=sys.stderr)
+        sys.exit(2)
 
 
 if __name__ == "__main__":
