@@ -197,6 +197,25 @@ def region_summary(stability_map) -> dict:
     }
 
 
+def against_linear_theory(stability_map) -> dict:
+    """Cells where the simulated label (stationary or not) and the law's linear theory
+    disagree, and the non-stationary cells isolated inside the linearly stable region
+    (all four neighbours stationary)."""
+    stationary = stability_map.label.values == LABEL_CODES["stationary"]
+    stable = stability_map.linear_growth_rate.values < 0
+    padded = np.pad(stationary, 1, constant_values=True)
+    neighbours = padded[:-2, 1:-1] & padded[2:, 1:-1] & padded[1:-1, :-2] & padded[1:-1, 2:]
+    isolated = stable & ~stationary & neighbours
+    return {
+        "cells": int(stationary.size),
+        "disagree": int((stationary != stable).sum()),
+        "isolated_non_stationary_in_stable_region": int(isolated.sum()),
+        "linear_boundary_omega0": float(
+            np.min(stability_map.omega0.values[np.flatnonzero(stable.any(axis=0))])
+        ),
+    }
+
+
 def linear_theory_numbers(original_map) -> dict:
     """Rightmost roots at the paper's points, the linear boundary, the cutting stiffness."""
     from .linear_stability import rightmost_root
@@ -287,10 +306,8 @@ def reproduce() -> None:
     _convergence_figure(maps, half, RESULTS / "fig5_convergence")
     numbers["regions"] = {m: region_summary(maps[m]) for m in MODELS}
     linear = maps["original"]
-    agree = (linear.label.values == LABEL_CODES["stationary"]) == (
-        linear.linear_growth_rate.values < 0
-    )
-    numbers["original_vs_linear"] = {"cells": int(agree.size), "disagree": int((~agree).sum())}
+    numbers["original_vs_linear"] = against_linear_theory(linear)
+    numbers["vs_linear"] = {m: against_linear_theory(maps[m]) for m in MODELS}
     numbers["linear_theory"] = linear_theory_numbers(linear)
     (RESULTS / "numbers.json").write_text(json.dumps(numbers, indent=2, default=str))
     print(f"figures, tables and numbers written to {RESULTS}/")

@@ -135,9 +135,9 @@ def plot_fig5(maps: dict, path=None):
                 overlay.plot(
                     curve[:, 0],
                     curve[:, 1],
-                    color="k",
+                    color=colour,
                     ls="--",
-                    label="original: linear stability boundary" if k == 0 else None,
+                    label=f"{model}: linear stability boundary" if k == 0 else None,
                 )
     first = next(iter(maps.values()))
     overlay.set_xlim(float(first.omega0.min()), float(first.omega0.max()))

@@ -7,3 +7,4 @@ n_rows: 6               # cutter rows, evenly spaced from the axis to the gauge 
 crushing_angle: 135.0   # rock crushing angle ψ [deg] (section 4 of the paper)
 sawtooth_peak: 1.0      # peak of S; 2.0 keeps the mean cutting force of eq. 2
 sawtooth: sawtooth      # "unity": S = 1, which reproduces the original model
+stationary_state: mean_force  # the mean cutting force's equilibrium; eq2: the original law's

@@ -29,7 +29,7 @@ branch on the law:
 * ``factors(lp, rows, phases, turned, depth)``: (f_t, f_w) over a step that turned
   ``turned`` rad from a depth of cut ``depth``;
 * ``advance(lp, rows, phases, turned, depth)``: move the law's phases on after an
-  accepted step;
+  accepted step; ``start_phases(lp, rows, phases)``: the phases at t = 0;
 * ``STEP_AVERAGED``: whether the factors depend on the angle turned in the step (the
   implicit step then predicts it before the look-up, see ``linear_acceleration.py``).
 """

@@ -18,9 +18,15 @@ milliradians at d ≈ 0.2 mm): the kernel therefore uses the exact average of S_
 the angle the bit turns in each step, so the result converges as the step shrinks
 instead of aliasing.
 
-Stationary state: as today's kernel, the run starts from the stationary state of eq. 2
-(``OriginalLaw.stationary``), not from the balance of the sawtooth's mean force; that
-reading is what the maps of this version are computed with.
+Stationary state (docs/model.md, reading 7): in uniform drilling every row's phase
+advances uniformly, so each S_ck averages to half its peak and the mean cutting forces
+are ``mean_factor`` = peak/2 times eq. 2's (peak × 1 with S ≡ 1). The run starts from
+the stationary state of those mean forces (eq. 9 and the static twist with them), and
+the linear theory linearises them (``coupling``: eq. 2's G times the mean factor; the
+sawtooth itself is far faster than any mode of the string). ``stationary_state = eq2``
+starts instead from the original law's stationary state, the reading of earlier
+versions, under which an unperturbed run is kicked by the missing half of the cutting
+force.
 """
 
 import math
@@ -33,9 +39,16 @@ from numba import njit
 from ..parameters import DrillString
 from ..validation import check_choice, check_integer, check_real
 from . import original
-from .base import BitRockLaw
+from .base import (
+    BitRockLaw,
+    balanced_state,
+    inverse_of_eq10,
+    linear_cutting_coupling,
+    uniform_drilling,
+)
 
 SAWTOOTH_SHAPES = ("sawtooth", "unity")
+STATIONARY_STATES = ("mean_force", "eq2")
 L_PEAK = original.N_LAW_PAR  # peak of S_ck, after the constants of eqs. 2-3
 N_LAW_PAR = L_PEAK + 1
 
@@ -112,6 +125,7 @@ def _row_parts(integral, value, step_averaged):
         return inv_scale * torque, inv_scale * weight
 
     return types.SimpleNamespace(
+        start_phases=start_phases,
         switching=original.switching,
         bit_forces=original.bit_forces,
         holding_limits=original.holding_limits,
@@ -120,6 +134,17 @@ def _row_parts(integral, value, step_averaged):
         advance=advance,
         STEP_AVERAGED=step_averaged,
     )
+
+
+@njit(inline="always", error_model="numpy")
+def start_phases(lp, rows, phases):
+    """Every row's phase at t = 0: one half, where S equals its mean.
+
+    The force at t = 0 is then the mean force whose equilibrium the run starts from
+    (``ImprovedLaw.stationary``); at phase 0 it would start without any cutting force.
+    """
+    for k in range(rows.shape[1]):
+        phases[0, k] = 0.5
 
 
 @njit(inline="always", error_model="numpy")
@@ -149,6 +174,7 @@ class ImprovedLaw(BitRockLaw):
     crushing_angle: float = 135.0  # rock crushing angle ψ [deg]
     sawtooth_peak: float = 1.0  # peak of S_ck [1]; 2 keeps the mean cutting force
     sawtooth: str = "sawtooth"  # "unity": S ≡ 1, for the invariant check
+    stationary_state: str = "mean_force"  # or "eq2": the original law's (earlier versions)
 
     name = "improved"
 
@@ -165,6 +191,15 @@ class ImprovedLaw(BitRockLaw):
         )
         check_real("model.sawtooth_peak", self.sawtooth_peak, lower=0.0, lower_open=True)
         check_choice("model.sawtooth", self.sawtooth, SAWTOOTH_SHAPES)
+        check_choice("model.stationary_state", self.stationary_state, STATIONARY_STATES)
+
+    @property
+    def mean_factor(self) -> float:
+        """The mean of the rows' factors in uniform drilling: peak/2 (peak with S ≡ 1)."""
+        return self.sawtooth_peak * (0.5 if self.sawtooth == "sawtooth" else 1.0)
+
+    def _start_factor(self) -> float:
+        return self.mean_factor if self.stationary_state == "mean_force" else 1.0
 
     @property
     def parts(self):
@@ -208,11 +243,27 @@ class ImprovedLaw(BitRockLaw):
         return lp, self.row_tables(drillstring)
 
     def stationary(self, drillstring: DrillString, rotation_speed: float, feed_velocity: float):
-        """The stationary state of eq. 2 (see the module docstring)."""
-        return original.OriginalLaw().stationary(drillstring, rotation_speed, feed_velocity)
+        """Eq. 9 and the static twist with the mean cutting forces (module docstring)."""
+        _, depth = uniform_drilling(drillstring, rotation_speed, feed_velocity)
+        factor = self._start_factor()
+        return balanced_state(
+            drillstring,
+            rotation_speed,
+            feed_velocity,
+            factor * drillstring.cutting_weight_per_depth * depth,
+            factor * drillstring.cutting_torque_per_depth * depth,
+        )
 
     def feed_from_weight_on_bit(self, drillstring, weight_on_bit, rotation_speed):
-        """The inverse of the weight-on-bit relation of ``stationary``: eq. 10."""
-        return original.OriginalLaw().feed_from_weight_on_bit(
-            drillstring, weight_on_bit, rotation_speed
+        """The inverse of the weight-on-bit relation of ``stationary`` (eq. 10)."""
+        weight_per_depth = self._start_factor() * drillstring.cutting_weight_per_depth
+        return inverse_of_eq10(drillstring, weight_on_bit, rotation_speed, weight_per_depth)
+
+    def coupling(self, drillstring: DrillString, ratio):
+        """Eq. 2's coupling G times the mean factor: the linearised mean cutting forces."""
+        return linear_cutting_coupling(
+            drillstring.n_blades,
+            self.mean_factor * drillstring.cutting_weight_per_depth,
+            self.mean_factor * drillstring.cutting_torque_per_depth,
+            ratio,
         )

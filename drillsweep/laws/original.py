@@ -107,7 +107,14 @@ def advance(lp, rows, phases, turned, depth):
     return
 
 
+@njit(inline="always", error_model="numpy")
+def start_phases(lp, rows, phases):
+    """Eq. 2 carries no phase."""
+    return
+
+
 PARTS = types.SimpleNamespace(
+    start_phases=start_phases,
     switching=switching,
     bit_forces=bit_forces,
     holding_limits=holding_limits,

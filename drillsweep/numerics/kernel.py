@@ -100,7 +100,7 @@ class KeyedCache(FunctionCache):
 def _assemble(law, integrator, depth):
     """The kernel's Python function for the parts (law and depth are namespaces)."""
     switching, bit_forces, factors = law.switching, law.bit_forces, law.factors
-    holding_limits, advance = law.holding_limits, law.advance
+    holding_limits, advance, start_phases = law.holding_limits, law.advance, law.start_phases
     start_depth, depth_of, commit_depth = depth.start, depth.depth, depth.commit
     implicit = integrator.IMPLICIT
     setup, start, step, remember = (
@@ -133,8 +133,7 @@ def _assemble(law, integrator, depth):
         u_range = 100.0 * par[P_W0] / par[P_KA] + 1000.0 * d0  # valid |U - V0 t| [m]
         cst = setup(par, lp)
         j_lag, lower_node, lower_old = start_depth(par, surface)
-        for k in range(phases.shape[1]):
-            phases[0, k] = 0.0
+        start_phases(lp, rows, phases)
 
         # eqs. 21-22: U(0+) = 0, U̇(0+) = V0 (times axial_kick), Φ(0+) = Φ0, Φ̇(0+) = kick Ω0
         pos[0] = 0.0
