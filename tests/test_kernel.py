@@ -345,3 +345,27 @@ def test_the_improved_law_linearises_its_mean_cutting_force():
         rightmost_root(*STABLE), rel=1e-12
     )
     assert root != pytest.approx(rightmost_root(*STABLE))
+
+
+@pytest.mark.parametrize("point", [UNSTABLE, (2.349, 0.062), (4.0, 0.3)])
+def test_axial_rest_engages_and_holds_instead_of_chattering(point):
+    # oscillating cells whose axial velocity reaches zero: the bit rests on its wear flats
+    # for a share of the window that the step does not change, and while it rests the
+    # weight on bit (the flats' reaction) moves smoothly, never by W_f from step to step
+    ds = DrillString()
+    runs = [
+        simulate(*point, dt=dt, duration=60.0, window=20.0, early_stop=False)
+        for dt in (1e-3, 2.5e-4)
+    ]
+    fractions = [run.attrs["rest_fraction"] for run in runs]
+    assert fractions[0] > 0.2
+    assert fractions[0] == pytest.approx(fractions[1], abs=0.005)
+    amplitudes = [
+        0.5 * (run.attrs["rotation_speed_max"] - run.attrs["rotation_speed_min"]) for run in runs
+    ]
+    assert amplitudes[0] == pytest.approx(amplitudes[1], rel=0.05)
+    run = runs[0]
+    resting = run.resting.values
+    held = resting[1:] & resting[:-1]
+    assert held.sum() > 1000
+    assert np.max(np.abs(np.diff(run.weight_on_bit.values))[held]) < 1e-3 * ds.friction_weight

@@ -1,8 +1,9 @@
 """The kernel's speed-ups leave the labels of a reference map unchanged.
 
-``tests/data/reference_labels.csv`` holds 126 cells of the Fig. 5 maps of both models,
+``tests/data/reference_labels.csv`` holds 127 cells of the Fig. 5 maps of both models,
 labelled by the kernel as it was before any speed-up (no reference counting in the
-step loop, fewer divisions): every label that occurs, inside its region and on its
+step loop, fewer divisions), and drawn again by the kernel of the day where the physics
+changed (the file's header says when): every label that occurs, inside its region and on its
 boundary, at cells whose label the numerics determine (unchanged at half the step and
 under a 1e-9 change of the kick; the file's header says how they were drawn). A faster
 kernel has to give the same label at every one of them with the default solver options.
@@ -40,7 +41,7 @@ def test_reference_covers_the_outcomes_the_numerics_determine():
     # (outside its chaotic band ω0 < 2): stationary and oscillating
     labels = {model: {label for m, *_, label in CELLS if m == model} for model in MODELS}
     assert labels == {"original": {0, 1, 2, 4}, "improved": {0, 1}}
-    assert len(CELLS) == 126
+    assert len(CELLS) == 127
 
 
 @pytest.mark.parametrize("model", MODELS)

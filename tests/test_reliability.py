@@ -308,14 +308,19 @@ def test_a_host_that_cannot_be_stored_unchanged_is_refused(tmp_path, host):
 def test_a_change_of_a_label_rule_relabels_saved_tiles_without_simulating(tmp_path):
     first, summary, _ = run(_cfg(tmp_path, "parallel.n_jobs=1"))
     assert summary.computed_points == first.label.size
-    # a looser stationary tolerance: same fingerprint, so the same tiles, labelled anew
-    looser, summary, _ = run(_cfg(tmp_path, "parallel.n_jobs=1", "solver.stationary_tolerance=0.5"))
+    # a looser stationary tolerance (the median deviation of the oscillating cells): the
+    # same fingerprint, so the same tiles, labelled anew
+    oscillating = first.label == LABEL_CODES["oscillating"]
+    tolerance = float(first.residual_deviation.where(oscillating).median())
+    looser, summary, _ = run(
+        _cfg(tmp_path, "parallel.n_jobs=1", f"solver.stationary_tolerance={tolerance}")
+    )
     assert summary.computed_points == 0 and summary.reused_points == first.label.size
     stationary = LABEL_CODES["stationary"]
     relabelled = (first.label != stationary) & (looser.label == stationary)
     assert int(relabelled.sum()) > 0
     # exactly the cells whose stored deviation the new rule admits, and no others
-    admits = (first.residual_deviation <= 0.5) & (first.label == LABEL_CODES["oscillating"])
+    admits = (first.residual_deviation <= tolerance) & oscillating
     xr.testing.assert_equal(relabelled, admits)
     for name in ("rotation_speed_amplitude", "residual_deviation", "steps"):
         xr.testing.assert_equal(first[name], looser[name])

@@ -43,11 +43,13 @@ def _static_balance(par, t, u, phi, v, d, limits, stick):
 
 
 @njit(inline="always", error_model="numpy")
-def resolve(par, limits, t1, u0, v0, p0, w0, u1, v1, p1, w1, d1, stick, rest):
+def resolve(par, limits, t1, u0, v0, p0, w0, u1, v1, p1, w1, d1, stick, rest, flats_loaded):
     """Enter or leave stick and rest at the end of a step.
 
     ``limits`` = (forward torque capacity, backward, cutting weight, wear-flat weight
-    limit) at the end state. Returns (u1, v1, p1, w1, stick, rest, changed).
+    limit) at the end state; ``flats_loaded`` says whether the step was solved with the
+    wear flats carrying W_f (the integrator's branch, chosen at its predicted end).
+    Returns (u1, v1, p1, w1, stick, rest, changed).
     """
     dt = par[P_DT]
     changed = False
@@ -73,6 +75,16 @@ def resolve(par, limits, t1, u0, v0, p0, w0, u1, v1, p1, w1, d1, stick, rest):
 
     # ---- axial rest on the wear flats (or on the rock while stuck)
     reverses = v0 != v1 and (v0 > 0.0 >= v1 or v0 < 0.0 <= v1)
+    # a step solved with the flats unloaded (it predicted U̇ < 0) that ends moving down
+    # has crossed U̇ = 0 inside itself: with the flats loaded it would have stopped there
+    unloaded_down = not flats_loaded and v0 >= 0.0 and v1 > 0.0
+    if unloaded_down and not rest and d1 > 0.0:
+        drive, cap_fwd, cap_bwd, axial = _static_balance(par, t1, u1, p1, 0.0, d1, limits, stick)
+        if axial >= 0.0 and (stick or axial <= limits[3]):
+            u1 = u0 + 0.5 * dt * v0
+            v1 = 0.0
+            rest = True
+            changed = True
     if rest or (reverses and d1 > 0.0):
         drive, cap_fwd, cap_bwd, axial = _static_balance(par, t1, u1, p1, 0.0, d1, limits, stick)
         if rest:

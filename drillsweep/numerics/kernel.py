@@ -176,7 +176,21 @@ def _assemble(law, integrator, depth):
             evaluations += used
             limits = holding_limits(lp, d1, f_t, f_w)
             u1, v1, p1, w1, stick, rest, changed = resolve(
-                par, limits, t1, u0_, v0_, p0_, w0_, u1, v1, p1, w1, d1, stick, rest
+                par,
+                limits,
+                t1,
+                u0_,
+                v0_,
+                p0_,
+                w0_,
+                u1,
+                v1,
+                p1,
+                w1,
+                d1,
+                stick,
+                rest,
+                branches[3] > 0.0 or not implicit,
             )
             # ---- the accelerations at the settled end of the step
             if changed or not implicit:

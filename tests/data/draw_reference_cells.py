@@ -1,12 +1,13 @@
 """Draw the reference cells of one model for ``tests/test_reference_map.py`` (on purpose only).
 
-    python tests/data/draw_reference_cells.py improved
+    python tests/data/draw_reference_cells.py improved 2.0
+    python tests/data/draw_reference_cells.py original 0.0
 
 Reads ``results/paper/fig5_<model>.nc`` and ``fig5_<model>_half_step.nc`` (``make paper``)
 and rewrites that model's rows of ``reference_labels.csv``: per label, up to 12 cells
 inside its region and 12 on its boundary (a neighbour has another label), drawn at random
-(seed 0) from the cells at ω0 >= 2 whose label the numerics determine: the same at dt/2
-and under a relative change of the kick by +1e-9 and by -1e-9.
+(seed 0) from the cells at ω0 >= the given bound whose label the numerics determine:
+the same at dt/2 and under a relative change of the kick by +1e-9 and by -1e-9.
 """
 
 import csv
@@ -36,11 +37,11 @@ def _on_boundary(label: np.ndarray) -> np.ndarray:
     return edge
 
 
-def draw(model: str) -> list[dict]:
+def draw(model: str, omega0_min: float) -> list[dict]:
     full = xr.open_dataset(f"results/paper/fig5_{model}.nc")
     half = xr.open_dataset(f"results/paper/fig5_{model}_half_step.nc")
     label = full.label.values
-    settled = (label == half.label.values) & (full.omega0.values[None, :] >= 2.0)
+    settled = (label == half.label.values) & (full.omega0.values[None, :] >= omega0_min)
     edge = _on_boundary(label)
     law = make_law(model)
     runs = {
@@ -68,13 +69,13 @@ def draw(model: str) -> list[dict]:
 
 
 def main() -> None:
-    model = sys.argv[1]
+    model, omega0_min = sys.argv[1], float(sys.argv[2])
     path = HERE / "reference_labels.csv"
     lines = path.read_text().splitlines()
     header = [line for line in lines if line.startswith("#")]
     kept = [row for row in csv.DictReader(line for line in lines if not line.startswith("#"))
             if row["model"] != model]  # fmt: skip
-    rows = kept + draw(model)
+    rows = kept + draw(model, omega0_min)
     with path.open("w", newline="") as f:
         f.write("\n".join(header) + "\n")
         writer = csv.DictWriter(f, fieldnames=["model", "omega0", "nu", "label", "boundary"])
