@@ -20,12 +20,7 @@ from numba import njit
 from drillsweep import DrillString, rightmost_root, simulate, stationary_drilling
 from drillsweep.config import register_law_config
 from drillsweep.laws import LAWS, BitRockLaw, original, register_law
-from drillsweep.laws.base import (
-    balanced_state,
-    inverse_of_eq10,
-    linear_cutting_coupling,
-    uniform_drilling,
-)
+from drillsweep.laws.base import inverse_of_eq10, linear_cutting_coupling, scaled_eq2_state
 from drillsweep.sweep import run
 
 L_COEFFICIENT = original.N_LAW_PAR
@@ -52,15 +47,7 @@ class ToyLaw(BitRockLaw):
         return lp, np.zeros((7, 1))
 
     def stationary(self, drillstring, rotation_speed, feed_velocity):
-        _, depth = uniform_drilling(drillstring, rotation_speed, feed_velocity)
-        c = self.coefficient
-        return balanced_state(
-            drillstring,
-            rotation_speed,
-            feed_velocity,
-            c * drillstring.cutting_weight_per_depth * depth,
-            c * drillstring.cutting_torque_per_depth * depth,
-        )
+        return scaled_eq2_state(drillstring, rotation_speed, feed_velocity, self.coefficient)
 
     def feed_from_weight_on_bit(self, drillstring, weight_on_bit, rotation_speed):
         w = self.coefficient * drillstring.cutting_weight_per_depth

@@ -96,6 +96,20 @@ def balanced_state(
     )
 
 
+def scaled_eq2_state(
+    drillstring: DrillString, rotation_speed: float, feed_velocity: float, factor: float
+) -> StationaryDrilling:
+    """Stationary drilling for mean cutting forces ``factor`` times eq. 2's at d0."""
+    _, depth = uniform_drilling(drillstring, rotation_speed, feed_velocity)
+    return balanced_state(
+        drillstring,
+        rotation_speed,
+        feed_velocity,
+        factor * drillstring.cutting_weight_per_depth * depth,
+        factor * drillstring.cutting_torque_per_depth * depth,
+    )
+
+
 class BitRockLaw:
     """Base of the bit-rock laws (see the module docstring for what a law provides).
 

@@ -39,13 +39,7 @@ from numba import njit
 from ..parameters import DrillString
 from ..validation import check_choice, check_integer, check_real
 from . import original
-from .base import (
-    BitRockLaw,
-    balanced_state,
-    inverse_of_eq10,
-    linear_cutting_coupling,
-    uniform_drilling,
-)
+from .base import BitRockLaw, inverse_of_eq10, linear_cutting_coupling, scaled_eq2_state
 
 SAWTOOTH_SHAPES = ("sawtooth", "unity")
 STATIONARY_STATES = ("mean_force", "eq2")
@@ -244,15 +238,8 @@ class ImprovedLaw(BitRockLaw):
 
     def stationary(self, drillstring: DrillString, rotation_speed: float, feed_velocity: float):
         """Eq. 9 and the static twist with the mean cutting forces (module docstring)."""
-        _, depth = uniform_drilling(drillstring, rotation_speed, feed_velocity)
         factor = self._start_factor()
-        return balanced_state(
-            drillstring,
-            rotation_speed,
-            feed_velocity,
-            factor * drillstring.cutting_weight_per_depth * depth,
-            factor * drillstring.cutting_torque_per_depth * depth,
-        )
+        return scaled_eq2_state(drillstring, rotation_speed, feed_velocity, factor)
 
     def feed_from_weight_on_bit(self, drillstring, weight_on_bit, rotation_speed):
         """The inverse of the weight-on-bit relation of ``stationary`` (eq. 10)."""

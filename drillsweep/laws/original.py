@@ -20,13 +20,7 @@ import numpy as np
 from numba import njit
 
 from ..parameters import DrillString
-from .base import (
-    BitRockLaw,
-    balanced_state,
-    inverse_of_eq10,
-    linear_cutting_coupling,
-    uniform_drilling,
-)
+from .base import BitRockLaw, inverse_of_eq10, linear_cutting_coupling, scaled_eq2_state
 
 # layout of the law's kernel parameters
 L_KW, L_KTC, L_WF, L_TF = 0, 1, 2, 3  # W_c / d [N/m], T_c / d [N], W_f [N], T_f [N m]
@@ -137,14 +131,7 @@ class OriginalLaw(BitRockLaw):
 
     def stationary(self, drillstring: DrillString, rotation_speed: float, feed_velocity: float):
         """Eq. 9 and the static twist with W_c(d0), T_c(d0) of eq. 2."""
-        _, depth = uniform_drilling(drillstring, rotation_speed, feed_velocity)
-        return balanced_state(
-            drillstring,
-            rotation_speed,
-            feed_velocity,
-            drillstring.cutting_weight_per_depth * depth,
-            drillstring.cutting_torque_per_depth * depth,
-        )
+        return scaled_eq2_state(drillstring, rotation_speed, feed_velocity, 1.0)
 
     def feed_from_weight_on_bit(self, drillstring, weight_on_bit, rotation_speed):
         """Eq. 10: V0 = (W0 − W_f) / (C_a + 2π ξ ε a / Ω0)."""
