@@ -120,6 +120,14 @@ def register_configs() -> None:
         register_law_config(law_class)
 
 
+def compose_config(*overrides: str) -> DictConfig:
+    """The configuration ``drillsweep OVERRIDES`` runs, composed without running it."""
+    from hydra import compose, initialize_config_dir
+
+    with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
+        return compose("config", overrides=list(overrides))
+
+
 def section(cfg: DictConfig, name: str) -> dict:
     """A config section as a plain, resolved dict."""
     return OmegaConf.to_container(cfg[name], resolve=True)  # type: ignore[return-value]

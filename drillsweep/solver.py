@@ -16,6 +16,7 @@ import xarray as xr
 
 from .labels import classify
 from .laws import LAWS, BitRockLaw, OriginalLaw, StationaryDrilling, law_option_names, make_law
+from .numerics import kernel as numerics_kernel
 from .numerics import layout
 from .numerics.kernel import compile_kernel, kernel_for
 from .outputs import LABEL_NAMES, METRIC_NAMES, METRIC_UNITS, N_METRICS, STATUS_NAMES
@@ -23,8 +24,8 @@ from .parameters import DrillString
 from .plane import check_plane_point, to_dimensional
 from .validation import ParameterError, check_choice, check_integer, check_real
 
-INTEGRATORS = ("linear_acceleration", "rk4")
-DEPTH_FORMULATIONS = ("delay", "surface")
+INTEGRATORS = tuple(numerics_kernel.INTEGRATORS)  # the parts the kernel is assembled from
+DEPTH_FORMULATIONS = tuple(numerics_kernel.FORMULATIONS)
 
 
 @dataclass(frozen=True)

@@ -634,11 +634,7 @@ def sweep_map(*overrides: str, progress: bool = False):
     ``sweep_map("model=original", "grid=quick", "output.path=/tmp/m.nc")`` is
     ``python -m drillsweep`` with those overrides (saved tiles are resumed as there).
     """
-    from hydra import compose, initialize_config_dir
+    from .config import compose_config
 
-    from .config import CONFIG_DIR
-
-    with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
-        cfg = compose("config", overrides=[f"parallel.progress={progress}", *overrides])
-    stability_map, _, _ = run(cfg)
+    stability_map, _, _ = run(compose_config(f"parallel.progress={progress}", *overrides))
     return stability_map

@@ -1,9 +1,8 @@
 """Fixtures shared by the test modules."""
 
 import pytest
-from hydra import compose, initialize_config_dir
 
-from drillsweep.config import CONFIG_DIR
+from drillsweep.config import compose_config
 
 # a short sweep: the quick grid, 30 s runs, no progress bar
 FAST = ["grid=quick", "solver.duration=30", "solver.window=10", "parallel.progress=false"]
@@ -12,8 +11,7 @@ FAST = ["grid=quick", "solver.duration=30", "solver.window=10", "parallel.progre
 @pytest.fixture
 def composer():
     """``composer(*overrides)``: the composed configuration, as ``python -m drillsweep``."""
-    with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
-        yield lambda *overrides: compose("config", overrides=list(overrides))
+    return compose_config
 
 
 def outputs(tmp_path, name):
@@ -27,10 +25,6 @@ def serial_map(tmp_path_factory):
     from drillsweep.sweep import run
 
     tmp_path = tmp_path_factory.mktemp("serial")
-    with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
-        cfg = compose(
-            "config",
-            overrides=[*FAST, "model=original", "parallel.n_jobs=1", *outputs(tmp_path, "s")],
-        )
+    cfg = compose_config(*FAST, "model=original", "parallel.n_jobs=1", *outputs(tmp_path, "s"))
     stability_map, _, spec = run(cfg)
     return stability_map, spec

@@ -92,14 +92,12 @@ def _check_composition(argv) -> None:
     ``hydra.*`` overrides, and multiruns, are left to Hydra."""
     if any(arg.startswith(("-", "hydra.", "+hydra")) for arg in argv):
         return
-    from hydra import compose, initialize_config_dir
     from hydra.errors import HydraException
 
-    from ..config import CONFIG_DIR
+    from ..config import compose_config
 
     try:
-        with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
-            compose("config", overrides=list(argv))
+        compose_config(*argv)
     except HydraException as error:
         message = str(error).split("Config search path")[0]
         if error.__cause__ is not None:  # the reason, e.g. the value's type

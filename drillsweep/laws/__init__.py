@@ -41,13 +41,11 @@ def make_law(name: str, **options) -> BitRockLaw:
     return LAWS[name](**options)
 
 
-MODELS = ("original", "improved")
 for _law in (OriginalLaw, ImprovedLaw):
     LAWS[_law.name] = _law
 
 __all__ = [
     "LAWS",
-    "MODELS",
     "BitRockLaw",
     "ImprovedLaw",
     "OriginalLaw",

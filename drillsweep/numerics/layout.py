@@ -6,7 +6,7 @@ the integer array ``opt``, indexed by the constants below; the metrics are writt
 the indices of the one table of outputs (``drillsweep/outputs.py``).
 """
 
-from ..outputs import METRIC_INDEX, N_METRICS, STATUS_NAMES
+from ..outputs import METRIC_INDEX, STATUS_NAMES
 
 # ---- float parameters ----------------------------------------------------------------
 P_MASS, P_INERTIA, P_CA, P_CT, P_KA, P_KT = 0, 1, 2, 3, 4, 5
@@ -53,4 +53,3 @@ M_EVALUATIONS = METRIC_INDEX["force_evaluations_per_step"]
 M_WINDOW = METRIC_INDEX["window_length"]
 M_D0 = METRIC_INDEX["stationary_depth_of_cut"]
 # every metric has its index here (tests/test_outputs.py checks it)
-KERNEL_METRICS = N_METRICS
