@@ -457,8 +457,14 @@ def _previous_configurations(spec: SweepSpec) -> list[str]:
 
 
 @contextlib.contextmanager
-def _terminate_as_interrupt():
-    """Turn SIGTERM into KeyboardInterrupt, so that every cleanup runs as on Ctrl-C."""
+def terminate_as_interrupt():
+    """Turn SIGTERM into KeyboardInterrupt, so that every cleanup runs as on Ctrl-C.
+
+    A process killed by SIGTERM's default action runs no exit hooks: loky's workers
+    would outlive it (idle, holding its stdout and stderr) and a map being written
+    would leave its temporary file. The command line holds this for its whole run,
+    ``execute`` for the part that has workers.
+    """
 
     def handler(signum, frame):
         raise KeyboardInterrupt(f"signal {signum}")
@@ -514,7 +520,7 @@ def execute(
         smoothing=0.1,
     )
     try:
-        with _terminate_as_interrupt():
+        with terminate_as_interrupt():
             for attempt in range(1, MAX_ATTEMPTS + 1):
                 tiles = plan_tiles(np.flatnonzero(~saved["done"]), spec.tile_size, spec.n_jobs)
                 if not tiles:

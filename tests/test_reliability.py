@@ -62,12 +62,20 @@ def test_failure_is_data_and_the_summary_counts_it(tmp_path):
     assert "failed" in str(summary)
 
 
-def test_sigterm_keeps_finished_tiles_and_leaves_no_partial_file(tmp_path, reference):
+# A step 40 times finer than FAST's makes each tile take about a tenth of a second, so
+# that a SIGTERM sent once two tiles are saved lands while most of the sweep is still to
+# run, however busy the machine (with FAST's step the 30 points take well under a second
+# of kernel time and the signal could come after the last tile).
+SLOW_TILES = ("solver.dt=2.5e-5",)
+
+
+def test_sigterm_keeps_finished_tiles_and_leaves_no_partial_file(tmp_path):
     command = [
         sys.executable,
         "-m",
         "drillsweep",
         *FAST,
+        *SLOW_TILES,
         "model=original",
         "parallel.n_jobs=2",
         "parallel.tile_size=2",
@@ -79,6 +87,8 @@ def test_sigterm_keeps_finished_tiles_and_leaves_no_partial_file(tmp_path, refer
     while len(_tiles(tmp_path)) < 2 and time.monotonic() < deadline:
         time.sleep(0.05)
     process.send_signal(signal.SIGTERM)
+    # communicate() returns only when every process holding the pipes has ended: a
+    # worker that outlived the interrupted sweep would make it time out
     _, stderr = process.communicate(timeout=60)
     assert process.returncode == 130, stderr
     assert "resume" in stderr
@@ -88,9 +98,39 @@ def test_sigterm_keeps_finished_tiles_and_leaves_no_partial_file(tmp_path, refer
     kept = _tiles(tmp_path)
     assert 2 <= len(kept) < len(plan_tiles(np.arange(30), tile_size=2, n_jobs=2))  # not all
     # the rerun resumes from the kept tiles and gives the uninterrupted map
-    stability_map, summary, _ = run(_cfg(tmp_path, "parallel.n_jobs=2", "parallel.tile_size=2"))
+    stability_map, summary, _ = run(
+        _cfg(tmp_path, *SLOW_TILES, "parallel.n_jobs=2", "parallel.tile_size=2")
+    )
     assert summary.reused_points == sum(np.load(p)["indices"].size for p in kept)
-    xr.testing.assert_equal(stability_map, reference)
+    uninterrupted, _, _ = run(_cfg(tmp_path / "whole", *SLOW_TILES, "parallel.n_jobs=2"))
+    xr.testing.assert_equal(stability_map, uninterrupted)
+
+
+def test_sigterm_after_the_last_tile_still_ends_cleanly(tmp_path):
+    """A SIGTERM while the map is built or written: exit 130, no temporary file, no
+    worker left behind, and the rerun writes the map from the saved tiles."""
+    command = [
+        sys.executable,
+        "-c",
+        # the signal comes when the map's temporary file is written, before its rename
+        "import sys, signal, os; from drillsweep import storage; "
+        "publish = storage._publish; "
+        "storage._publish = lambda tmp, target: ("
+        "str(target).endswith('.nc') and os.kill(os.getpid(), signal.SIGTERM), "
+        "publish(tmp, target)); "
+        "from drillsweep.cli.sweep import main; sys.argv[0] = 'drillsweep'; main()",
+        *FAST,
+        "model=original",
+        "parallel.n_jobs=2",
+        f"output.path={tmp_path}/m.nc",
+        f"output.run_dir={tmp_path}/runs",
+    ]
+    process = subprocess.run(command, capture_output=True, text=True, timeout=60)
+    assert process.returncode == 130, process.stderr
+    assert not (tmp_path / "m.nc").exists()
+    assert not [p for p in tmp_path.rglob("*") if p.name.endswith(".tmp")]
+    _, summary, _ = run(_cfg(tmp_path, "parallel.n_jobs=1"))
+    assert summary.computed_points == 0 and summary.reused_points == 30
 
 
 class SuicidalTask:

@@ -69,6 +69,19 @@ def _fail(message: str, status: int) -> None:
 
 @hydra.main(config_path=str(CONFIG_DIR), config_name="config", version_base=None)
 def main(cfg: DictConfig) -> None:
+    from ..sweep import terminate_as_interrupt
+
+    try:
+        with terminate_as_interrupt():  # a SIGTERM at any moment ends as Ctrl-C does
+            _sweep(cfg)
+    except KeyboardInterrupt:
+        _fail(
+            "interrupted; every finished tile is saved, run the same command again to resume",
+            130,
+        )
+
+
+def _sweep(cfg: DictConfig) -> None:
     from ..sweep import SweepError, run, sweep_spec
 
     _one_line_warnings()
@@ -83,11 +96,6 @@ def main(cfg: DictConfig) -> None:
         _fail(f"invalid configuration: {error}", 2)
     except SweepError as error:
         _fail(str(error), 1)
-    except KeyboardInterrupt:
-        _fail(
-            "interrupted; every finished tile is saved, run the same command again to resume",
-            130,
-        )
     finally:
         if handler is not None:
             handler.flush()
