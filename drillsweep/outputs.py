@@ -49,7 +49,12 @@ METRICS = (
         "1",
         "max relative deviation from stationary drilling, second half of the window",
     ),
-    Metric("penetration_rate", "m/s", "mean rate of penetration", map_variable=True),
+    Metric(
+        "penetration_rate",
+        "m/s",
+        "mean rate of penetration (deepening of the hole)",
+        map_variable=True,
+    ),
     Metric("early_stop", "1", "1 if the run stopped early, the perturbation died out"),
     Metric("backward_fraction", "1", "time fraction turning backward"),
     Metric("max_delay", "s", "longest delay t_n met in the run (delay formulation)"),

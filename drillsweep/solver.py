@@ -26,6 +26,8 @@ from .validation import ParameterError, check_choice, check_integer, check_real
 
 INTEGRATORS = tuple(numerics_kernel.INTEGRATORS)  # the parts the kernel is assembled from
 DEPTH_FORMULATIONS = tuple(numerics_kernel.FORMULATIONS)
+# the readings of T_f H(U̇) in eq. 8 for a bit at axial rest (numerics/contacts.py)
+REST_TORQUES = ("proportional", "full")
 
 
 @dataclass(frozen=True)
@@ -36,7 +38,8 @@ class SolverOptions:
     duration: float = 60.0  # length of a run [s]
     window: float = 20.0  # evaluation window at the end of the run [s]
     integrator: str = "linear_acceleration"
-    depth_of_cut: str = "delay"  # "delay" (eqs. 4-6) or "surface" (bottom-hole surface)
+    depth_of_cut: str = "surface"  # "surface" (bottom-hole surface) or "delay" (eqs. 4-6)
+    rest_torque: str = "proportional"  # friction torque at axial rest: α T_f, or "full" T_f
     kick: float = 1.1  # Φ̇(0+) = kick Ω0 (eq. 22)
     axial_kick: float = 1.0  # U̇(0+) = axial_kick V0 (eq. 21 has 1)
     stationary_tolerance: float = 1e-3  # relative deviation below which a run is stationary
@@ -67,6 +70,7 @@ class SolverOptions:
             raise ParameterError("solver.window", self.window, "at least 10 steps", "s")
         check_choice("solver.integrator", self.integrator, INTEGRATORS)
         check_choice("solver.depth_of_cut", self.depth_of_cut, DEPTH_FORMULATIONS)
+        check_choice("solver.rest_torque", self.rest_torque, REST_TORQUES)
         # Φ̇(0+) and U̇(0+) relative to Ω0 and V0 (a forced lift-off needs U̇ of -50 V0);
         # far beyond these, every run diverges
         check_real("solver.kick", self.kick, lower=0.0, upper=10.0)
@@ -251,6 +255,7 @@ class Simulator:
         par[layout.P_DT] = opts.dt
         par[layout.P_KICK] = opts.kick
         par[layout.P_AXIAL_KICK] = opts.axial_kick
+        par[layout.P_REST_PROPORTIONAL] = float(opts.rest_torque == "proportional")
         sector = 2.0 * math.pi / ds.n_blades
         nodes = max(
             8, math.ceil(sector / (steady.rotation_speed * opts.dt) * opts.surface_nodes_per_step)

@@ -207,6 +207,6 @@ def test_any_numeric_value_is_accepted_or_refused_with_a_parameter_error(compose
 
 def test_a_setting_the_configuration_ignores_is_warned_about(composer):
     with pytest.warns(UserWarning, match="solver.surface_nodes_per_step = 4.0 is ignored"):
-        sweep_spec(composer(*FAST, "solver.surface_nodes_per_step=4"))
+        sweep_spec(composer(*FAST, "solver.depth_of_cut=delay", "solver.surface_nodes_per_step=4"))
     with pytest.warns(UserWarning, match="solver.max_iterations = 5 is ignored"):
         sweep_spec(composer(*FAST, "solver.integrator=rk4", "solver.max_iterations=5"))

@@ -235,11 +235,34 @@ def test_forced_lift_off_is_bit_bounce():
 
 def test_forced_stick_is_stick_slip():
     # a large kick makes the bit swing backward; when it comes to rest the drive torque
-    # lies within the resisting torque, so it must stick (Φ̇ == 0 on consecutive steps)
-    run = simulate(6.0, 1.0, kick=5.0, duration=6.0, window=5.9, early_stop=False)
-    speed = run.rotation_speed.values
+    # lies within the resisting torque, so it must stick (Φ̇ == 0 on consecutive steps).
+    # That needs a torque capacity above the drive at the reversal. With eq. 6 on the
+    # bit's own history (delay) the depth of cut there is large; on the bottom-hole
+    # surface it is the thin cut of the spin, which cannot hold the drive: the bit
+    # turns on, and sticks nowhere
+    runs = {
+        depth_of_cut: simulate(6.0, 1.0, kick=5.0, duration=6.0, window=5.9,
+                               early_stop=False, depth_of_cut=depth_of_cut)  # fmt: skip
+        for depth_of_cut in ("delay", "surface")
+    }
+    speed = runs["delay"].rotation_speed.values
     assert np.any((speed[1:] == 0.0) & (speed[:-1] == 0.0))
-    assert run.attrs["label"] in ("stick_slip", "stick_slip_and_bit_bounce")
+    assert runs["delay"].attrs["label"] in ("stick_slip", "stick_slip_and_bit_bounce")
+    surface = runs["surface"]
+    speed = surface.rotation_speed.values
+    reversals = np.flatnonzero((speed[:-1] < 0.0) & (speed[1:] >= 0.0)) + 1
+    assert reversals.size > 0
+    ds = DrillString()
+    t = surface.time.values[reversals]
+    drive = -ds.torsional_stiffness * (
+        surface.bit_angle.values[reversals] - surface.attrs["rotation_speed_top"] * t
+    )
+    capacity = (
+        ds.cutting_torque_per_depth * np.maximum(surface.depth_of_cut.values[reversals], 0.0)
+        + ds.friction_torque
+    )
+    assert np.all(drive > capacity)
+    assert surface.attrs["stick_fraction"] == 0.0
 
 
 @pytest.mark.parametrize(
@@ -369,3 +392,68 @@ def test_axial_rest_engages_and_holds_instead_of_chattering(point):
     held = resting[1:] & resting[:-1]
     assert held.sum() > 1000
     assert np.max(np.abs(np.diff(run.weight_on_bit.values))[held]) < 1e-3 * ds.friction_weight
+
+
+@pytest.mark.parametrize("rest_torque", ["proportional", "full"])
+def test_friction_torque_at_rest_is_the_share_of_t_f_the_flats_carry(rest_torque):
+    # read off the time series, which holds the forces from the equations of motion at
+    # each step's end accelerations: while the bit turns at axial rest the flats carry
+    # α W_f = W − W_c; eq. 8's friction torque is then α T_f (proportional) or T_f (full)
+    ds = DrillString()
+    run = simulate(*UNSTABLE, rest_torque=rest_torque, duration=30.0, window=10.0,
+                   early_stop=False)  # fmt: skip
+    turning = run.resting.values & ~run.stuck.values & (run.rotation_speed.values > 0)
+    held = turning[1:] & turning[:-1]
+    assert held.sum() > 1000
+    d = run.depth_of_cut.values[1:][held]
+    share = (run.weight_on_bit.values[1:][held] - ds.cutting_weight_per_depth * d) / (
+        ds.friction_weight
+    )
+    friction = (run.torque_on_bit.values[1:][held] - ds.cutting_torque_per_depth * d) / (
+        ds.friction_torque
+    )
+    assert 0.05 < share.mean() < 0.95  # the flats carry part of W_f, not all or none
+    expected = share if rest_torque == "proportional" else np.ones_like(share)
+    np.testing.assert_allclose(friction, expected, atol=1e-6)
+
+
+def _excess_over_last_pass(run, n_blades):
+    """max over samples of d(t) − n (U(t) − U(t')), t' the latest time the previous blade
+    was at the bit's angle (interpolated on the time series), relative to d0."""
+    angle, position, depth = (
+        run[v].values for v in ("bit_angle", "bit_position", "depth_of_cut")
+    )
+    sector = 2 * math.pi / n_blades
+    excess = []
+    for k in range(len(angle) // 2, len(angle), 7):
+        target = angle[k] - sector
+        behind = np.flatnonzero((angle[:k] - target) * (angle[1 : k + 1] - target) <= 0)
+        if behind.size == 0 or angle[behind[-1] + 1] == angle[behind[-1]]:
+            continue
+        j = behind[-1]
+        w = (target - angle[j]) / (angle[j + 1] - angle[j])
+        earlier = position[j] + w * (position[j + 1] - position[j])
+        excess.append(depth[k] - n_blades * (position[k] - earlier))
+    assert len(excess) > 1000
+    return max(excess) / _stationary_depth(run)
+
+
+def test_the_bottom_hole_surface_bounds_the_depth_of_cut_through_stick_and_bounce():
+    # at a point of stick-slip and bit-bounce: (i) no penetration while stuck; (ii) the
+    # rock is the deepest pass of any blade, so the depth of cut is never more than n
+    # times the bit's descent since the previous blade passed the same angle, up to the
+    # surface's nodes (3e-3 d0 seen); eq. 6 on the bit's own history (delay) measures
+    # against positions held while lifted off and exceeds it by tens of d0
+    ds = DrillString()
+    runs = {
+        depth_of_cut: simulate(0.8, 2.0, duration=60.0, window=20.0, early_stop=False,
+                               depth_of_cut=depth_of_cut)  # fmt: skip
+        for depth_of_cut in ("surface", "delay")
+    }
+    run = runs["surface"]
+    assert run.attrs["stick_fraction"] > 0.05 and run.attrs["loose_fraction"] > 0.05
+    assert np.all(run.axial_velocity.values[run.stuck.values] <= 0.0)
+    assert _excess_over_last_pass(run, ds.n_blades) < 1e-2
+    assert _excess_over_last_pass(runs["delay"], ds.n_blades) > 1.0
+    # the hole deepens at the feed on average, which the bit's own window mean need not
+    assert run.attrs["penetration_rate"] == pytest.approx(run.attrs["feed_velocity_top"], rel=0.2)

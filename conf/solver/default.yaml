@@ -6,7 +6,8 @@ dt: 1.0e-3                    # time step [s]
 duration: 60.0                # run length [s]
 window: 20.0                  # evaluation window at the end of the run [s]
 integrator: linear_acceleration   # or rk4
-depth_of_cut: delay           # or surface (tracks the bottom-hole surface)
+depth_of_cut: surface         # or delay (eq. 6 on the bit's own history)
+rest_torque: proportional     # friction torque at axial rest: α T_f, or full (T_f)
 kick: 1.1                     # Φ̇(0+) = kick Ω0 (eq. 22)
 axial_kick: 1.0               # U̇(0+) = axial_kick V0 (eq. 21)
 stationary_tolerance: 1.0e-3  # relative deviation below which a run is stationary

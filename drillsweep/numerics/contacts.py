@@ -7,9 +7,14 @@ Reading of the paper (docs/model.md, reading 4):
   [−T_f, T_c + T_f], the bit stops (Φ̇ = 0) and stays until the driving torque leaves
   that interval; otherwise it rotates backward, resisted by friction.
 * Axial rest: when U̇ changes sign in contact the wear-flat force W_f H(U̇) takes the
-  value in [0, W_f] that holds the bit; the bit stays until the net force leaves that
-  interval. While the bit is torsionally stuck it cannot penetrate (any downward force
-  is carried by the rock); it may lift off.
+  value α W_f, α in [0, 1], that holds the bit; the bit stays until the net force leaves
+  that interval. While the bit is torsionally stuck it cannot penetrate (any downward
+  force is carried by the rock); it may lift off.
+* The friction torque of a bit that turns while at axial rest: eq. 8 multiplies T_f by
+  the same H(U̇) as eq. 7 multiplies W_f, so read as one set-valued contact it is
+  α T_f, the torque of the normal force the flats actually carry (``forces``; the
+  default, ``solver.rest_torque=proportional``). ``solver.rest_torque=full`` applies
+  the whole T_f, reading H(U̇) in eq. 8 as H(U̇ ≥ 0) (docs/model.md, reading 4).
 
 A velocity that crosses zero inside a step is set to zero at the interpolated crossing
 position, which is first order at the event and leaves the order of the integrator in
@@ -19,7 +24,40 @@ smooth phases intact. What the rock can resist comes from the law
 
 from numba import njit
 
-from .layout import P_CA, P_DT, P_KA, P_KT, P_OMEGA0, P_V0, P_W0
+from .layout import P_CA, P_DT, P_KA, P_KT, P_OMEGA0, P_REST_PROPORTIONAL, P_V0, P_W0
+
+
+@njit(inline="always", error_model="numpy")
+def flats_share(par, limits, t, u):
+    """α: the share of W_f that the wear flats carry to hold a bit at axial rest.
+
+    The axial balance at U̇ = 0 with the cutting weight ``limits[2]``:
+    α W_f = W0 − K_a (U − V0 t) − W_c, clipped to [0, 1] (outside it the rest ends).
+    """
+    if limits[3] <= 0.0:
+        return 1.0
+    held = par[P_W0] - par[P_KA] * (u - par[P_V0] * t) - limits[2]
+    return min(max(held / limits[3], 0.0), 1.0)
+
+
+def make_forces(law):
+    """The law's bit-rock forces in the contact modes, with the rest-torque reading.
+
+    ``forces(par, lp, t, u, d, f_t, f_w, branches, stick, rest)`` is the law's
+    ``bit_forces`` except for a bit turning at axial rest, whose friction-torque factor
+    ``branches[1]`` (sgn Φ̇ times H(U̇)) is scaled by the flats' share α when
+    ``par[P_REST_PROPORTIONAL]`` is set.
+    """
+    bit_forces, holding_limits = law.bit_forces, law.holding_limits
+
+    @njit(inline="always", error_model="numpy")
+    def forces(par, lp, t, u, d, f_t, f_w, branches, stick, rest):
+        if rest and not stick and par[P_REST_PROPORTIONAL] != 0.0 and branches[1] != 0.0:
+            share = flats_share(par, holding_limits(lp, d, f_t, f_w), t, u)
+            branches = (branches[0], branches[1] * share, branches[2], branches[3])
+        return bit_forces(lp, d, f_t, f_w, branches)
+
+    return forces
 
 
 @njit(inline="always", error_model="numpy")

@@ -99,7 +99,8 @@ class KeyedCache(FunctionCache):
 
 def _assemble(law, integrator, depth):
     """The kernel's Python function for the parts (law and depth are namespaces)."""
-    switching, bit_forces, factors = law.switching, law.bit_forces, law.factors
+    switching, factors = law.switching, law.factors
+    forces = contacts.make_forces(law)
     holding_limits, advance, start_phases = law.holding_limits, law.advance, law.start_phases
     start_depth, depth_of, commit_depth = depth.start, depth.depth, depth.commit
     implicit = integrator.IMPLICIT
@@ -150,7 +151,7 @@ def _assemble(law, integrator, depth):
         flags[0] = 0
         f_t, f_w = factors(lp, rows, phases, 0.0, d_now)
         branches = switching(d_now, vel[0], spd[0], False, False)
-        weight, torque = bit_forces(lp, d_now, f_t, f_w, branches)
+        weight, torque = forces(par, lp, 0.0, pos[0], d_now, f_t, f_w, branches, False, False)
         a_u, a_phi = accelerations(
             par, 0.0, pos[0], vel[0], ang[0], spd[0], weight, torque, False, False
         )
@@ -201,7 +202,7 @@ def _assemble(law, integrator, depth):
                     )  # fmt: skip
                     f_t, f_w = factors(lp, rows, phases, p1 - p0_, dep[i])
                 branches = switching(d1, v1, w1, stick, rest)
-                weight, torque = bit_forces(lp, d1, f_t, f_w, branches)
+                weight, torque = forces(par, lp, t1, u1, d1, f_t, f_w, branches, stick, rest)
                 a_u, a_phi = accelerations(par, t1, u1, v1, p1, w1, weight, torque, stick, rest)
             else:
                 a_u, a_phi = au1, ap1

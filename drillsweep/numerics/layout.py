@@ -13,7 +13,8 @@ P_MASS, P_INERTIA, P_CA, P_CT, P_KA, P_KT = 0, 1, 2, 3, 4, 5
 P_W0, P_V0, P_OMEGA0, P_PHI0, P_BLADES, P_DT, P_KICK = 6, 7, 8, 9, 10, 11, 12
 P_NODE_SPACING, P_EARLY_TOL, P_ITER_TOL, P_AXIAL_KICK = 13, 14, 15, 16
 P_INV_MASS, P_INV_INERTIA, P_NODES_PER_RAD = 17, 18, 19  # 1/M, 1/I, 1/node spacing
-N_PAR = 20
+P_REST_PROPORTIONAL = 20  # 1: friction torque at axial rest α T_f; 0: the full T_f
+N_PAR = 21
 
 # ---- integer options -------------------------------------------------------------------
 O_STEPS, O_WINDOW, O_EARLY, O_MAX_ITER, O_CHECK = range(5)

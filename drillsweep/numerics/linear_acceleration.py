@@ -34,6 +34,7 @@ from .layout import (
     P_OMEGA0,
     P_V0,
 )
+from .contacts import make_forces
 from .motion import accelerations
 
 NAME = "linear_acceleration"
@@ -57,7 +58,8 @@ def end_state(u_base, v_base, p0, p_turn, w_base, a_u1, a_phi1, sixth_dt2, half_
 
 def make(law, depth):
     """The step of the method for the law's and the formulation's kernel functions."""
-    switching, bit_forces, factors = law.switching, law.bit_forces, law.factors
+    switching, factors = law.switching, law.factors
+    forces = make_forces(law)
     cutting_per_depth = law.cutting_per_depth
     step_averaged = law.STEP_AVERAGED
     depth_of, same_piece = depth.depth, depth.same_piece
@@ -200,7 +202,7 @@ def make(law, depth):
                 )  # fmt: skip
             if iteration == 0:
                 branches = switching(d1, v1, w1, stick, rest)
-            weight, torque = bit_forces(lp, d1, f_t, f_w, branches)
+            weight, torque = forces(par, lp, t1, u1, d1, f_t, f_w, branches, stick, rest)
             au_new, ap_new = accelerations(par, t1, u1, v1, p1, w1, weight, torque, stick, rest)
             evaluations += 1
             # quasi-Newton update: the residual divided by the derivative of the linear

@@ -11,6 +11,7 @@ import types
 from numba import njit
 
 from .layout import P_DT
+from .contacts import make_forces
 from .motion import accelerations
 from .statistics import CONTRACT
 
@@ -19,7 +20,8 @@ NAME = "rk4"
 
 def make(law, depth):
     """The RK4 step for the law's and the formulation's kernel functions."""
-    switching, bit_forces, factors = law.switching, law.bit_forces, law.factors
+    switching, factors = law.switching, law.factors
+    forces = make_forces(law)
     depth_of = depth.depth
 
     @njit(error_model="numpy", _nrt=False, fastmath=CONTRACT)
@@ -35,7 +37,7 @@ def make(law, depth):
             )  # fmt: skip
         f_t, f_w = factors(lp, rows, phases, phi - phi_start, d_start)
         branches = switching(d, v, w, stick, rest)
-        weight, torque = bit_forces(lp, d, f_t, f_w, branches)
+        weight, torque = forces(par, lp, t, u, d, f_t, f_w, branches, stick, rest)
         a_u, a_phi = accelerations(par, t, u, v, phi, w, weight, torque, stick, rest)
         return (0.0 if rest else v), a_u, (0.0 if stick else w), a_phi
 

@@ -82,7 +82,14 @@ def window_statistics(par, window, n_end, pos, vel, spd, dep, flags, d0, metrics
     n_stick, n_rest, n_loose, n_back = 0, 0, 0, 0
     stick_events, bounce_events = 0, 0
     dev_first, dev_second = 0.0, 0.0
+    # the hole's depth is the deepest the bit has been: every angle it turns at carries a
+    # blade, which lowers the bottom-hole surface there to the bit's position
+    hole_start = pos[0]
+    for k in range(start + 1):
+        hole_start = max(hole_start, pos[k])
+    hole = hole_start
     for k in range(start, n_end + 1):
+        hole = max(hole, pos[k])
         s, v, d, f = spd[k], vel[k], dep[k], flags[k]
         s_min, s_max, s_sum = min(s_min, s), max(s_max, s), s_sum + s
         v_min, v_max, v_sum = min(v_min, v), max(v_max, v), v_sum + v
@@ -117,4 +124,6 @@ def window_statistics(par, window, n_end, pos, vel, spd, dep, flags, d0, metrics
     metrics[M_DEVIATION_FIRST] = dev_first
     metrics[M_DEVIATION_SECOND] = dev_second
     span = (n_end - start) * par[P_DT]
-    metrics[M_PENETRATION_RATE] = (pos[n_end] - pos[start]) / span if span > 0 else 0.0
+    # the rate at which the hole deepens (never negative); the bit's own mean velocity,
+    # which a window ending in a bounce makes negative, is axial_velocity_mean
+    metrics[M_PENETRATION_RATE] = (hole - hole_start) / span if span > 0 else 0.0
