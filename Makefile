@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed
 BENCH_STAMP := $(VENV)/.installed-bench
 
 .DEFAULT_GOAL := help
-.PHONY: help install test lint sweep linear paper bench examples clean
+.PHONY: help install test lint sweep linear convergence paper bench examples clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | \
@@ -37,6 +37,9 @@ linear: install ## linear-stability map of the original model (200 x 200, second
 
 examples: install ## run examples/quickstart.md, its figures into docs/figures/
 	DRILLSWEEP_FIGURES=docs/figures $(PY) -c "import jupytext, nbclient; nb = jupytext.read('examples/quickstart.md'); nbclient.NotebookClient(nb, timeout=600, kernel_name='python3').execute()"
+
+convergence: install ## maps of both models at dt .. dt/8 (60 x 60), compared per band: results/convergence.json (about 4 min)
+	$(PY) -m drillsweep convergence
 
 paper: install ## reproduce the paper into results/paper/ (Fig. 5 at 200 x 200: about 15 min)
 	$(PY) -m drillsweep -m +experiment=fig5 model=original,improved

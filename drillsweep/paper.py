@@ -49,7 +49,8 @@ MODELS = ("original", "improved")
 ALTERNATIVES = {
     "as configured": {},
     "mean-preserving sawtooth (peak 2)": {"sawtooth_peak": 2.0},
-    "surface depth of cut": {"depth_of_cut": "surface"},
+    "depth of cut of eq. 6 on the bit's own history": {"depth_of_cut": "delay"},
+    "full T_f while at axial rest": {"rest_torque": "full"},
     "3 cutter rows": {"n_rows": 3},
     "12 cutter rows": {"n_rows": 12},
 }

@@ -37,11 +37,11 @@ MODELS = ("original", "improved")
 
 
 def test_reference_covers_the_outcomes_the_numerics_determine():
-    # original: stationary, oscillating, stick-slip, stick-slip with bounce; improved
-    # (outside its chaotic band ω0 < 2): stationary and oscillating
+    # original: stationary, oscillating, stick-slip, bit-bounce, stick-slip with bounce;
+    # improved (outside its chaotic band ω0 < 2): stationary and oscillating
     labels = {model: {label for m, *_, label in CELLS if m == model} for model in MODELS}
-    assert labels == {"original": {0, 1, 2, 4}, "improved": {0, 1}}
-    assert len(CELLS) == 127
+    assert labels == {"original": {0, 1, 2, 3, 4}, "improved": {0, 1}}
+    assert len(CELLS) == 135
 
 
 @pytest.mark.parametrize("model", MODELS)

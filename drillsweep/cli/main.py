@@ -5,6 +5,7 @@ drillsweep summary MAP.nc         model, grid, counts per label, boundary, prove
 drillsweep plot OUT MAP.nc ...    Fig. 5 from saved maps (one per model)
 drillsweep presets                the options of every config group
 drillsweep linear [...]           the linear-stability map (cli/linear.py)
+drillsweep convergence [...]      maps at dt, dt/2, ... compared per band (cli/convergence.py)
 drillsweep --version              drillsweep's version, and numba's
 """
 
@@ -59,11 +60,18 @@ def _linear(argv) -> None:
     linear_main(argv)
 
 
+def _convergence(argv) -> None:
+    from .convergence import main as convergence_main
+
+    convergence_main(argv)
+
+
 COMMANDS = {
     "summary": _summary,
     "plot": _plot,
     "presets": _presets,
     "linear": _linear,
+    "convergence": _convergence,
     "--version": _version,
     "-V": _version,
 }

@@ -1,0 +1,61 @@
+"""``drillsweep convergence``: maps at dt, dt/2, ... and how far their answers move.
+
+Sweeps each model's map on a grid of ``--n`` × ``--n`` points of the default plane at the
+configured step and at ``--halvings`` successive halvings of it (maps and tiles under
+``--maps``, resumed as any sweep), then writes the comparison per band of the plane
+(``drillsweep/convergence.py``) to ``--output`` and prints it.
+"""
+
+import argparse
+from pathlib import Path
+
+from ..convergence import compare, write_report
+from ..validation import check_integer, check_real
+
+
+def main(argv=None) -> None:
+    from ..sweep import sweep_map
+
+    parser = argparse.ArgumentParser(prog="drillsweep convergence", description=__doc__)
+    parser.add_argument("--models", nargs="+", default=["original", "improved"])
+    parser.add_argument("--n", type=int, default=60, help="grid points per axis")
+    parser.add_argument("--halvings", type=int, default=3, help="dt/2, ..., dt/2**halvings")
+    parser.add_argument("--dt", type=float, default=1e-3, help="the step compared [s]")
+    parser.add_argument("--rel", type=float, default=0.03, help="amplitude tolerance")
+    parser.add_argument("--fractions", type=float, default=0.03, help="fraction tolerance")
+    parser.add_argument("--maps", default="results/sweep/convergence")
+    parser.add_argument("--output", default="results/convergence.json")
+    parser.add_argument("overrides", nargs="*", help="further sweep overrides (key=value)")
+    args = parser.parse_args(argv)
+    check_integer("--n", args.n, lower=2)
+    check_integer("--halvings", args.halvings, lower=1, upper=6)
+    check_real("--dt", args.dt, lower=0.0, lower_open=True, unit="s")
+    check_real("--rel", args.rel, lower=0.0, lower_open=True)
+    check_real("--fractions", args.fractions, lower=0.0, lower_open=True)
+    maps_dir = Path(args.maps)
+    reports = []
+    for model in args.models:
+        maps = []
+        for k in range(args.halvings + 1):
+            dt = args.dt / 2**k
+            print(f"{model}: sweeping at dt = {dt * 1e3:g} ms", flush=True)
+            maps.append(
+                sweep_map(
+                    f"model={model}",
+                    f"grid.n_omega0={args.n}",
+                    f"grid.n_nu={args.n}",
+                    f"solver.dt={dt!r}",
+                    f"output.path={maps_dir / f'{model}_dt{k}.nc'}",
+                    f"output.run_dir={maps_dir / 'runs'}",
+                    *args.overrides,
+                    progress=True,
+                )
+            )
+        report = compare(maps, model, rel=args.rel, fraction_tol=args.fractions)
+        print(report, flush=True)
+        reports.append(report)
+    print(f"written to {write_report(reports, args.output)}")
+
+
+if __name__ == "__main__":
+    main()

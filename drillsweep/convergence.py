@@ -1,0 +1,123 @@
+"""How far a map's answers move when the step is halved: maps at dt, dt/2, ..., compared.
+
+For each model the same grid is swept at the configured step and at successive halvings
+of it (each an ordinary sweep, resumed from its tiles). Cells fall into three bands of
+the plane: the stick band (ω0 < 2), the cells that the linear theory calls unstable, and
+those it calls stable. Per band the report gives
+
+* the share of cells whose label changes from one step to the next;
+* among the cells that are not stationary at both the configured step and the finest,
+  the share whose amplitudes (rotation speed, depth of cut) agree within ``rel`` of the
+  finest step's, relatively, and whose time fractions (stick, rest, bounce) agree within
+  ``fraction_tol``, absolutely (fractions of the window).
+
+``python -m drillsweep convergence`` runs it (``cli/convergence.py``).
+"""
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from .outputs import LABEL_CODES
+
+AMPLITUDES = ("rotation_speed_amplitude", "depth_of_cut_amplitude")
+FRACTIONS = ("stick_fraction", "rest_fraction", "bounce_fraction")
+STICK_BAND = 2.0  # ω0 below which stick-slip and coexisting motions compete
+
+
+def bands(stability_map: xr.Dataset) -> dict[str, np.ndarray]:
+    """Boolean masks (nu, omega0) of the three bands of a map."""
+    omega0 = stability_map.omega0.broadcast_like(stability_map.label).values
+    growth = stability_map.linear_growth_rate.transpose(*stability_map.label.dims).values
+    stick = omega0 < STICK_BAND
+    return {
+        "omega0 < 2": stick,
+        "linearly unstable": ~stick & (growth > 0),
+        "linearly stable": ~stick & ~(growth > 0),
+    }
+
+
+def agreement(coarse: xr.Dataset, fine: xr.Dataset, rel: float, fraction_tol: float):
+    """Per cell: whether amplitudes and fractions of ``coarse`` agree with ``fine``."""
+    ok = np.ones(coarse.label.shape, bool)
+    for name in AMPLITUDES:
+        a, b = coarse[name].values, fine[name].values
+        ok &= np.abs(a - b) <= rel * np.abs(b)
+    for name in FRACTIONS:
+        ok &= np.abs(coarse[name].values - fine[name].values) <= fraction_tol
+    return ok
+
+
+@dataclass
+class ConvergenceReport:
+    """The comparison of one model's maps at successive halvings of the step."""
+
+    model: str
+    steps: list[float]  # [s], coarsest first
+    rel: float
+    fraction_tol: float
+    bands: dict = field(default_factory=dict)
+
+    def as_dict(self) -> dict:
+        return {
+            "model": self.model,
+            "steps_s": self.steps,
+            "amplitude_tolerance_relative": self.rel,
+            "fraction_tolerance_absolute": self.fraction_tol,
+            "bands": self.bands,
+        }
+
+    def __str__(self) -> str:
+        lines = [
+            f"{self.model}: steps {', '.join(f'{s * 1e3:g} ms' for s in self.steps)}; "
+            f"amplitudes within {self.rel:.0%}, fractions within {self.fraction_tol:g}"
+        ]
+        for name, band in self.bands.items():
+            changes = ", ".join(f"{c:.2%}" for c in band["label_change_per_halving"])
+            shares = ", ".join(
+                "-" if s is None else f"{s:.1%}" for s in band["within_tolerance_of_finest"]
+            )
+            lines.append(
+                f"  {name:18s} {band['cells']:5d} cells; labels changed per halving: "
+                f"{changes}; non-stationary cells within tolerance of the finest step "
+                f"({band['nonstationary_cells']} at the first step): {shares}"
+            )
+        return "\n".join(lines)
+
+
+def compare(maps: list[xr.Dataset], model: str, rel: float = 0.03, fraction_tol: float = 0.03):
+    """The report for ``maps`` of one model, coarsest step first."""
+    steps = [float(m.attrs["solver_dt"]) for m in maps]
+    fine = maps[-1]
+    stationary = LABEL_CODES["stationary"]
+    report = ConvergenceReport(model, steps, rel, fraction_tol)
+    for name, mask in bands(maps[0]).items():
+        changes = [
+            float(np.mean(a.label.values[mask] != b.label.values[mask])) if mask.any() else 0.0
+            for a, b in zip(maps[:-1], maps[1:], strict=True)
+        ]
+        moving = mask & (maps[0].label.values != stationary) & (fine.label.values != stationary)
+        shares = [  # None: no cell of the band moves at both steps
+            float(np.mean(agreement(m, fine, rel, fraction_tol)[moving])) if moving.any() else None
+            for m in maps[:-1]
+        ]
+        report.bands[name] = {
+            "cells": int(mask.sum()),
+            "nonstationary_cells": int(moving.sum()),
+            "label_change_per_halving": changes,
+            "within_tolerance_of_finest": shares,
+        }
+    return report
+
+
+def write_report(reports: list[ConvergenceReport], path: Path) -> Path:
+    """All models' reports as one JSON file (written whole, then renamed)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps([r.as_dict() for r in reports], indent=2) + "\n")
+    tmp.replace(path)
+    return path

@@ -1,0 +1,48 @@
+"""The convergence report: bands, label changes and agreement on maps made to order."""
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from drillsweep.convergence import compare
+from drillsweep.outputs import LABEL_CODES
+
+
+def _map(dt, labels, amplitude, rest):
+    omega0 = np.array([1.0, 3.0, 5.0, 7.0])
+    nu = np.array([0.5, 1.0])
+    dims = ("nu", "omega0")
+    growth = np.where(omega0 < 6.0, 0.1, -0.1)[None, :].repeat(2, 0)
+    variables = {
+        "label": (dims, np.asarray(labels, np.int8)),
+        "linear_growth_rate": (dims, growth),
+        "rotation_speed_amplitude": (dims, np.asarray(amplitude, float)),
+        "depth_of_cut_amplitude": (dims, np.ones((2, 4))),
+        "stick_fraction": (dims, np.zeros((2, 4))),
+        "rest_fraction": (dims, np.asarray(rest, float)),
+        "bounce_fraction": (dims, np.zeros((2, 4))),
+    }
+    return xr.Dataset(variables, coords={"nu": nu, "omega0": omega0}, attrs={"solver_dt": dt})
+
+
+def test_bands_label_changes_and_agreement_are_counted_per_cell():
+    osc, stat = LABEL_CODES["oscillating"], LABEL_CODES["stationary"]
+    labels = [[osc, osc, osc, stat], [osc, osc, osc, stat]]
+    fine = _map(5e-4, labels, np.ones((2, 4)), np.full((2, 4), 0.3))
+    coarse_labels = [[stat, osc, osc, stat], [osc, osc, osc, stat]]  # one stick-band change
+    amplitude = [[1.0, 1.02, 1.05, 1.0], [1.0, 1.0, 1.0, 1.0]]  # one cell 5 % off
+    rest = [[0.3, 0.3, 0.3, 0.3], [0.3, 0.3, 0.34, 0.3]]  # one cell 0.04 off
+    coarse = _map(1e-3, coarse_labels, amplitude, rest)
+    report = compare([coarse, fine], "toy", rel=0.03, fraction_tol=0.03)
+    bands = report.bands
+    assert bands["omega0 < 2"]["cells"] == 2
+    assert bands["omega0 < 2"]["label_change_per_halving"] == [0.5]
+    assert bands["omega0 < 2"]["nonstationary_cells"] == 1
+    assert bands["linearly unstable"]["cells"] == 4
+    assert bands["linearly unstable"]["label_change_per_halving"] == [0.0]
+    # of the four unstable cells, (3, 0.5) agrees, (5, 0.5) is 5 % off, (5, 1) 0.04 off
+    assert bands["linearly unstable"]["within_tolerance_of_finest"] == [pytest.approx(0.5)]
+    assert bands["linearly stable"]["nonstationary_cells"] == 0
+    assert bands["linearly stable"]["within_tolerance_of_finest"] == [None]
+    assert report.steps == [1e-3, 5e-4]
+    assert "linearly unstable" in str(report)
