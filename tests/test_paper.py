@@ -107,3 +107,23 @@ def _physics_of(stability_map) -> Physics:
         make_law(name, **options),
         SolverOptions(**config["solver"]),
     )
+
+
+@pytest.mark.parametrize("model", ["original", "improved"])
+def test_the_hole_deepens_in_every_cell_of_the_committed_maps(model):
+    # the rate of penetration of the bottom-hole surface formulation: never negative, and
+    # the feed itself wherever the drilling is stationary (the bit keeps up with the top)
+    from drillsweep import DrillString
+    from drillsweep.plane import to_dimensional
+
+    stability_map = open_map(ROOT / RESULTS / f"fig5_{model}.nc")
+    assert stability_map.attrs["solver_depth_of_cut"] == "surface"
+    omega0, nu = np.meshgrid(stability_map.omega0.values, stability_map.nu.values)
+    _, feed = to_dimensional(omega0, nu, DrillString())
+    rate = stability_map.penetration_rate.transpose("nu", "omega0").values
+    assert np.all(rate >= 0.0)
+    stationary = stability_map.label.transpose("nu", "omega0").values == 0
+    assert stationary.sum() > 20000
+    # (to the perturbation early stop leaves, 2e-5 seen; the tolerance 1e-4 is early
+    # stop's own)
+    np.testing.assert_allclose(rate[stationary], feed[stationary], rtol=1e-4)
