@@ -63,3 +63,37 @@ def test_a_second_process_loads_the_kernel_instead_of_compiling_it(tmp_path):
     assert first.stdout.strip() == "compiled", first.stderr
     assert second.stdout.strip() == "loaded", second.stderr
     assert Simulator().run(6.0, 1.0).label == 0
+
+
+_ORDER_PROBE = """
+import sys
+if sys.argv[1] == "helpers-first":  # compile the helpers on their own, before the kernel
+    import numpy as np
+    from drillsweep.numerics import delay, statistics
+    from drillsweep.numerics.layout import N_PAR
+    from drillsweep.outputs import N_METRICS
+    delay._hermite(0.1, 0.2, 0.3, 0.4, 0.5, 0.6)
+    delay._hermite_slope(0.1, 0.2, 0.3, 0.4, 0.5, 0.6)
+    par, history = np.ones(N_PAR), np.ones(11)
+    statistics.window_statistics(par, 5, 10, history, history, history, history,
+                                 np.zeros(11, np.int8), 1.0, np.zeros(N_METRICS))
+from drillsweep import simulate_point
+for model in ("original", "improved"):
+    _, metrics = simulate_point(2.934, 1.099, model, depth_of_cut="delay", duration=20.0,
+                                window=10.0, early_stop=False)
+    print(repr(metrics))
+"""
+
+
+def test_results_do_not_depend_on_the_order_in_which_functions_were_compiled(tmp_path):
+    # two processes with empty caches: one compiles the helpers that the kernel calls on
+    # their own first (as a test of a part would), the other does not; the kernel must
+    # give the same numbers to the bit, in an oscillating run where rounding shows
+    outputs = []
+    for order in ("helpers-first", "kernel-only"):
+        env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / order)}
+        done = subprocess.run([sys.executable, "-c", _ORDER_PROBE, order], env=env,
+                              capture_output=True, text=True, timeout=600)  # fmt: skip
+        assert done.returncode == 0, done.stderr
+        outputs.append(done.stdout)
+    assert outputs[0] == outputs[1]

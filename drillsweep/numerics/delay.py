@@ -31,7 +31,7 @@ def history_value(j, positions, velocities, dt, slope, offset):
     return offset + slope * j * dt, slope
 
 
-@njit(error_model="numpy")
+@njit(inline="always", error_model="numpy")
 def _hermite(p0, v0, p1, v1, h, theta):
     t2 = theta * theta
     t3 = t2 * theta
@@ -43,7 +43,7 @@ def _hermite(p0, v0, p1, v1, h, theta):
     )
 
 
-@njit(error_model="numpy")
+@njit(inline="always", error_model="numpy")
 def _hermite_slope(p0, v0, p1, v1, h, theta):
     t2 = theta * theta
     return (

@@ -13,12 +13,14 @@ Validation, configuration and I/O live in ``solver.py``. The law's kernel functi
 formulation (``delay.py``, ``surface.py``) are closed over and inlined, so the step loop
 has no branch on any of them, and only the chosen combination is compiled.
 
-Compilation: the parts are inlined into the one compiled function (``inline="always"``);
-the few helpers that are not (``delay._hermite``, ``delay._hermite_slope``, ``rk4``'s
-stage and ``statistics.window_statistics``) are compiled with it, in the same process,
-and never cached apart, so the kernel's arithmetic does not depend on which other
-functions happen to be in numba's cache (a helper loaded from the cache as object code
-cannot be inlined by LLVM; one compiled in the same process can). The kernel is compiled
+Compilation: the parts are inlined into the one compiled function (``inline="always"``),
+so they are compiled with the kernel's flags whatever was compiled before. The two
+helpers that are not (``rk4``'s stage and ``statistics.window_statistics``) state the
+kernel's flags themselves. Before, the delay formulation's Hermite interpolants were
+separate functions without the flags, and the kernel linked whichever version numba had
+compiled first: a process that had called them on their own computed another
+oscillation at (2.934, 1.099), not one equal to rounding. ``tests/test_kernel_cache.py`` compares
+two processes with empty caches, one compiling the helpers first. The kernel is compiled
 without numba's reference-counted runtime (``_nrt=False``, a flag of numba's ``jit``
 that is not part of its documented API): it allocates nothing, and with the runtime on,
 every array handed to a helper in the step loop costs atomic reference-count updates. It
