@@ -79,9 +79,10 @@ if sys.argv[1] == "helpers-first":  # compile the helpers on their own, before t
                                  np.zeros(11, np.int8), 1.0, np.zeros(N_METRICS))
 from drillsweep import simulate_point
 for model in ("original", "improved"):
-    _, metrics = simulate_point(2.934, 1.099, model, depth_of_cut="delay", duration=20.0,
-                                window=10.0, early_stop=False)
-    print(repr(metrics))
+    for depth_of_cut in ("delay", "surface"):
+        _, metrics = simulate_point(2.934, 1.099, model, depth_of_cut=depth_of_cut,
+                                    duration=20.0, window=10.0, early_stop=False)
+        print(repr(metrics))
 """
 
 
