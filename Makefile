@@ -42,8 +42,8 @@ convergence: install ## maps of both models at dt .. dt/8 (60 x 60), compared pe
 	$(PY) -m drillsweep convergence
 
 paper: install ## reproduce the paper into results/paper/ (Fig. 5 at 200 x 200: about 15 min)
-	$(PY) -m drillsweep -m +experiment=fig5 model=original,improved
-	$(PY) -m drillsweep -m +experiment=fig5_half_step model=original,improved
+	$(PY) -m drillsweep -m +experiment=fig5 model=original,improved check.labels=all
+	$(PY) -m drillsweep -m +experiment=fig5_half_step model=original,improved check.labels=off output.run_dir=results/sweep/runs/check-half-step
 	$(PY) -m drillsweep.cli.paper
 
 # the peer solver of the benchmarks (jitcdde, compiles C with the system's compiler)

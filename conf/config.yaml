@@ -13,6 +13,13 @@ defaults:
   - override hydra/job_logging: none
   - override hydra/hydra_logging: none
 
+# the determined flag of every cell: the same label at dt/2 and with the kick changed by
+# kick_perturbation (relative)? all: check every cell; candidates: only the cells whose
+# label could change (drillsweep/checks.py); off: no flag
+check:
+  labels: candidates
+  kick_perturbation: 1.0e-6
+
 output:
   path: results/sweep/map_${model.name}.nc   # the NetCDF map written at the end
   run_dir: results/sweep/runs                # finished tiles, kept for resuming

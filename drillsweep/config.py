@@ -82,6 +82,14 @@ class ParallelConfig:
 
 
 @dataclass
+class CheckConfig:
+    """Which labels are checked for being decided by the model (``drillsweep/checks.py``)."""
+
+    labels: str = "candidates"  # all | candidates | off
+    kick_perturbation: float = 1.0e-6  # relative change of the kick in the second run
+
+
+@dataclass
 class OutputConfig:
     """Where results go: the final map and the directory of finished tiles."""
 
@@ -100,6 +108,7 @@ class Config:
     solver: SolverConfig = MISSING  # type: ignore[valid-type]
     parallel: ParallelConfig = MISSING
     output: OutputConfig = field(default_factory=OutputConfig)
+    check: CheckConfig = field(default_factory=CheckConfig)
 
 
 GROUPS = {

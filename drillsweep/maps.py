@@ -46,8 +46,12 @@ def label_points(spec, merged: dict) -> np.ndarray:
     )
 
 
-def build_map(spec, merged: dict) -> xr.Dataset:
-    """Assemble the Dataset of a finished sweep from its merged tile arrays."""
+def build_map(spec, merged: dict, determined: np.ndarray | None = None) -> xr.Dataset:
+    """Assemble the Dataset of a finished sweep from its merged tile arrays.
+
+    ``determined`` (P,) holds the codes of ``checks.determination``; without it the map
+    has no ``determined`` variable (a sweep with ``check.labels = off``).
+    """
     from . import __version__
 
     shape = spec.shape
@@ -71,6 +75,14 @@ def build_map(spec, merged: dict) -> xr.Dataset:
             },
         ),
     }
+    if determined is not None:
+        from .checks import flag_attributes
+
+        data["determined"] = (
+            dims,
+            np.asarray(determined, np.int8).reshape(shape),
+            flag_attributes(spec.check, spec.kick_perturbation),
+        )
     for name, top, bottom, units, long_name in HALF_RANGES:
         half_range = 0.5 * (_metric(m, top, shape) - _metric(m, bottom, shape))
         data[name] = var(half_range, units, long_name)
@@ -137,6 +149,15 @@ def summarize(stability_map: xr.Dataset) -> str:
     for code, count in zip(codes, counts, strict=True):
         name = names[int(code)] if 0 <= int(code) < len(names) else f"code {int(code)}"
         lines.append(f"    {name:28s} {int(count):7d}  ({count / total:.1%})")
+    if "determined" in ds:
+        flags = ds["determined"].values
+        flag_names = ds["determined"].attrs["flag_meanings"].split()
+        lines.append(
+            "  determined: "
+            + ", ".join(
+                f"{name} {int((flags == code).sum())}" for code, name in enumerate(flag_names)
+            )
+        )
     curves = stationary_boundary(ds) if min(ds.sizes.values()) > 1 else []
     if curves:
         points = np.concatenate(curves)

@@ -198,6 +198,29 @@ def region_summary(stability_map) -> dict:
     }
 
 
+def determined_by_band(stability_map, half_step) -> dict:
+    """Per band of the plane: cells, undetermined cells, and the share of the determined
+    ones whose label changes at dt/2 (zero by construction when every cell is checked:
+    the check's dt/2 run is the half-step map)."""
+    from .checks import UNDETERMINED
+    from .convergence import bands
+
+    flags = stability_map.determined.transpose("nu", "omega0").values
+    label = stability_map.label.transpose("nu", "omega0").values
+    half = half_step.label.transpose("nu", "omega0").values
+    out = {}
+    for name, mask in bands(stability_map).items():
+        undetermined = mask & (flags == UNDETERMINED)
+        determined = mask & ~undetermined
+        out[name] = {
+            "cells": int(mask.sum()),
+            "undetermined": int(undetermined.sum()),
+            "undetermined_share": float(undetermined.sum() / max(mask.sum(), 1)),
+            "determined_changed_at_half_step": int((label != half)[determined].sum()),
+        }
+    return out
+
+
 def against_linear_theory(stability_map) -> dict:
     """Cells where the simulated label (stationary or not) and the law's linear theory
     disagree, and the non-stationary cells isolated inside the linearly stable region
@@ -306,6 +329,7 @@ def reproduce() -> None:
     numbers["convergence"] = convergence(maps, half)
     _convergence_figure(maps, half, RESULTS / "fig5_convergence")
     numbers["regions"] = {m: region_summary(maps[m]) for m in MODELS}
+    numbers["determined"] = {m: determined_by_band(maps[m], half[m]) for m in MODELS}
     linear = maps["original"]
     numbers["original_vs_linear"] = against_linear_theory(linear)
     numbers["vs_linear"] = {m: against_linear_theory(maps[m]) for m in MODELS}

@@ -61,11 +61,48 @@ def as_label_map(stability_map) -> xr.Dataset:
     return stability_map.transpose("nu", "omega0", ...)
 
 
+UNDETERMINED_HATCH = "xxxx"  # over the cells whose label the numerics decide (checks.py)
+
+
+def _undetermined(stability_map: xr.Dataset) -> np.ndarray | None:
+    """Cells flagged undetermined, over (nu, omega0); None for a map without the flag."""
+    if "determined" not in stability_map:
+        return None
+    from .checks import UNDETERMINED
+
+    return stability_map["determined"].transpose("nu", "omega0").values == UNDETERMINED
+
+
+def _cell_edges(centres: np.ndarray) -> np.ndarray:
+    """Edges of the cells around sorted centres (half way between neighbours)."""
+    if centres.size == 1:
+        return np.array([centres[0] - 0.5, centres[0] + 0.5])
+    middle = 0.5 * (centres[1:] + centres[:-1])
+    return np.concatenate([[2 * centres[0] - middle[0]], middle, [2 * centres[-1] - middle[-1]]])
+
+
+def _hatch_cells(ax, omega0: np.ndarray, nu: np.ndarray, mask: np.ndarray) -> None:
+    """Hatch the cells of ``mask`` (nu, omega0), each as its own rectangle."""
+    from matplotlib.collections import PatchCollection
+    from matplotlib.patches import Rectangle
+
+    x, y = _cell_edges(omega0), _cell_edges(nu)
+    cells = [
+        Rectangle((x[j], y[i]), x[j + 1] - x[j], y[i + 1] - y[i]) for i, j in np.argwhere(mask)
+    ]
+    ax.add_collection(
+        PatchCollection(
+            cells, facecolor="none", edgecolor="k", linewidth=0.0, hatch=UNDETERMINED_HATCH
+        )
+    )
+
+
 def plot_map(stability_map, ax=None, *, title: str | None = None, legend=True):
     """Label map of a sweep: one colour and legend entry per label, stationary boundary.
 
     ``stability_map`` is a map (``xarray.open_dataset`` of a drillsweep map) or its
-    ``label``; the legend stands outside the axes, right of the map.
+    ``label``; the legend stands outside the axes, right of the map. Cells whose label
+    the numerics do not decide (the map's ``determined`` flag) are hatched.
     """
     from matplotlib.colors import BoundaryNorm, ListedColormap
     from matplotlib.patches import Patch
@@ -85,7 +122,11 @@ def plot_map(stability_map, ax=None, *, title: str | None = None, legend=True):
         norm=norm,
         shading="nearest",
     )
-    if min(stability_map.sizes["nu"], stability_map.sizes["omega0"]) > 1:
+    undetermined = _undetermined(stability_map)
+    two_d = min(stability_map.sizes["nu"], stability_map.sizes["omega0"]) > 1
+    if undetermined is not None and undetermined.any():
+        _hatch_cells(ax, stability_map["omega0"].values, stability_map["nu"].values, undetermined)
+    if two_d:
         for curve in stationary_boundary(stability_map):
             ax.plot(curve[:, 0], curve[:, 1], color="k", lw=1.5)
     if legend:
@@ -94,6 +135,10 @@ def plot_map(stability_map, ax=None, *, title: str | None = None, legend=True):
             Patch(color=LABEL_COLOURS[LABEL_NAMES[c]], label=LABEL_NAMES[c].replace("_", " "))
             for c in present
         ]
+        if undetermined is not None and undetermined.any():
+            handles.append(
+                Patch(facecolor="white", hatch=UNDETERMINED_HATCH, label="label undetermined")
+            )
         handles.append(plt.Line2D([], [], color="k", lw=1.5, label="stationary boundary"))
         ax.legend(
             handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7,

@@ -35,6 +35,7 @@ from joblib import Parallel, delayed, parallel_config
 from omegaconf import DictConfig, OmegaConf
 
 from . import __version__
+from .checks import CHECK_MODES, candidates, determination
 from .config import drillstring_from_config, section
 from .laws import BitRockLaw, make_law
 from .outputs import LABEL_NAMES, N_METRICS
@@ -129,6 +130,8 @@ class SweepSpec:
     output_path: Path = Path("results/map.nc")
     run_root: Path = Path("results/runs")
     config_yaml: str = ""
+    check: str = "candidates"  # which labels are checked (checks.CHECK_MODES)
+    kick_perturbation: float = 1e-6
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -219,6 +222,17 @@ def sweep_spec(cfg: DictConfig) -> SweepSpec:
     solver.check_memory(n_jobs if parallel["backend"] == "loky" else 1)
     output = section(cfg, "output")
     check_output_path("output.path", output["path"], bool(output.get("overwrite", False)))
+    checking = section(cfg, "check") if "check" in cfg else {}
+    check_mode = check_choice("check.labels", checking.get("labels", "candidates"), CHECK_MODES)
+    perturbation = check_real(
+        "check.kick_perturbation",
+        checking.get("kick_perturbation", 1e-6),
+        lower=0.0,
+        upper=1e-3,
+        lower_open=True,
+    )
+    if check_mode != "off":
+        SolverOptions(**{**section(cfg, "solver"), "dt": solver.dt / 2})  # its memory, now
     return SweepSpec(
         physics=Physics(drillstring, law, solver),
         omega0=omega0,
@@ -231,6 +245,8 @@ def sweep_spec(cfg: DictConfig) -> SweepSpec:
         output_path=Path(output["path"]),
         run_root=Path(output["run_dir"]),
         config_yaml=OmegaConf.to_yaml(cfg, resolve=True),
+        check=check_mode,
+        kick_perturbation=perturbation,
     )
 
 
@@ -484,11 +500,13 @@ def execute(
     *,
     on_tile: Callable[[int], None] | None = None,
     task: Callable = run_tile,
+    only: np.ndarray | None = None,
 ) -> tuple[dict, SweepSummary]:
     """Compute every point of the grid that no saved tile holds; return all results.
 
-    ``on_tile(n_done)`` is called in the parent after each tile is saved, and ``task``
-    replaces ``run_tile`` (both for tests that inject faults). A worker that dies
+    ``only`` (flat indices) restricts the work to those points (the others stay not
+    done). ``on_tile(n_done)`` is called in the parent after each tile is saved, and
+    ``task`` replaces ``run_tile`` (both for tests that inject faults). A worker that dies
     mid-tile loses only that tile: the unfinished points are dealt into new tiles and
     run again, up to ``MAX_ATTEMPTS`` rounds.
     """
@@ -503,16 +521,20 @@ def execute(
         warnings.warn(message, stacklevel=2)
     (spec.run_dir / "config.yaml").write_text(spec.config_yaml)
     saved = load_tiles(spec.run_dir, spec.fingerprint, spec.n_points, N_METRICS)
-    initially_done = int(saved["done"].sum())
+    wanted = np.ones(spec.n_points, bool)
+    if only is not None:
+        wanted[:] = False
+        wanted[only] = True
+    initially_done = int((saved["done"] & wanted).sum())
     omega0, nu = spec.flat_points()
     computed_tiles = 0
     kernel_seconds = 0.0
-    if not saved["done"].all():
+    if not saved["done"][wanted].all():
         prepare_kernel(spec.physics, announce=_announce if spec.progress else None)
     from tqdm import tqdm
 
     bar = tqdm(
-        total=spec.n_points,
+        total=int(wanted.sum()),
         initial=initially_done,
         unit="pt",
         desc=f"{spec.physics.law.model} sweep",
@@ -522,7 +544,8 @@ def execute(
     try:
         with terminate_as_interrupt():
             for attempt in range(1, MAX_ATTEMPTS + 1):
-                tiles = plan_tiles(np.flatnonzero(~saved["done"]), spec.tile_size, spec.n_jobs)
+                todo = np.flatnonzero(~saved["done"] & wanted)
+                tiles = plan_tiles(todo, spec.tile_size, spec.n_jobs)
                 if not tiles:
                     break
                 client, context = _backend_context(spec)
@@ -571,7 +594,7 @@ def execute(
     labels = label_points(spec, saved)
     counts = np.bincount(labels.astype(np.int64), minlength=len(LABEL_NAMES))
     summary = SweepSummary(
-        computed_points=int(spec.n_points - initially_done),
+        computed_points=int(wanted.sum() - initially_done),
         reused_points=initially_done,
         computed_tiles=computed_tiles,
         wall_seconds=time.perf_counter() - start,
@@ -622,7 +645,7 @@ def run(cfg: DictConfig, *, on_tile: Callable[[int], None] | None = None, spec=N
 
     spec = spec or sweep_spec(cfg)
     merged, summary = execute(spec, on_tile=on_tile)
-    stability_map = build_map(spec, merged)
+    stability_map = build_map(spec, merged, check_labels(spec, merged))
     try:
         write_dataset(stability_map, spec.output_path)
     except OSError as error:
@@ -632,6 +655,59 @@ def run(cfg: DictConfig, *, on_tile: Callable[[int], None] | None = None, spec=N
             "recomputed)"
         ) from error
     return stability_map, summary, spec
+
+
+def check_specs(spec: SweepSpec) -> tuple[SweepSpec, SweepSpec]:
+    """The sweeps that recheck labels: the step halved, and the kick perturbed.
+
+    Each keeps its tiles in a folder of its own under the run directory's root, so that
+    it resumes as any sweep and is never mixed with the first runs.
+    """
+    solver = spec.physics.solver
+    half = dataclasses.replace(solver, dt=solver.dt / 2)
+    kicked = dataclasses.replace(solver, kick=solver.kick * (1.0 + spec.kick_perturbation))
+    return tuple(
+        dataclasses.replace(
+            spec,
+            physics=dataclasses.replace(spec.physics, solver=options),
+            run_root=spec.run_root / folder,
+        )
+        for options, folder in ((half, "check-half-step"), (kicked, "check-kick"))
+    )
+
+
+def check_labels(spec: SweepSpec, merged: dict) -> np.ndarray | None:
+    """The ``determined`` codes of the grid (``checks.py``), or None when not checked."""
+    if spec.check == "off":
+        return None
+    from .maps import label_points
+
+    labels = label_points(spec, merged)
+    if spec.check == "all":
+        checked = np.arange(spec.n_points)
+    else:
+        omega0, _ = spec.flat_points()
+        rotation_speed = omega0 * spec.physics.drillstring.torsional_natural_frequency
+        checked = candidates(
+            labels,
+            merged["metrics"],
+            spec.shape,
+            rotation_speed,
+            spec.physics.solver.stationary_tolerance,
+        )
+    rechecks = []
+    for recheck in check_specs(spec):
+        saved, _ = execute(recheck, only=checked)
+        rechecks.append(label_points(recheck, saved))
+    codes = determination(labels, rechecks, checked)
+    if spec.progress:
+        print(
+            f"label check: {checked.size} of {spec.n_points} cells rerun at dt/2 and with "
+            f"the kick changed by {spec.kick_perturbation:g}; "
+            f"{int((codes == 0).sum())} undetermined",
+            file=sys.stderr,
+        )
+    return codes
 
 
 def sweep_map(*overrides: str, progress: bool = False):

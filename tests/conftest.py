@@ -5,7 +5,14 @@ import pytest
 from drillsweep.config import compose_config
 
 # a short sweep: the quick grid, 30 s runs, no progress bar
-FAST = ["grid=quick", "solver.duration=30", "solver.window=10", "parallel.progress=false"]
+# the label check (check.labels) is tested on its own, in test_checks.py
+FAST = [
+    "grid=quick",
+    "solver.duration=30",
+    "solver.window=10",
+    "parallel.progress=false",
+    "check.labels=off",
+]
 
 
 @pytest.fixture

@@ -241,8 +241,15 @@ def test_forced_stick_is_stick_slip():
     # surface it is the thin cut of the spin, which cannot hold the drive: the bit
     # turns on, and sticks nowhere
     runs = {
-        depth_of_cut: simulate(6.0, 1.0, kick=5.0, duration=6.0, window=5.9,
-                               early_stop=False, depth_of_cut=depth_of_cut)  # fmt: skip
+        depth_of_cut: simulate(
+            6.0,
+            1.0,
+            kick=5.0,
+            duration=6.0,
+            window=5.9,
+            early_stop=False,
+            depth_of_cut=depth_of_cut,
+        )  # fmt: skip
         for depth_of_cut in ("delay", "surface")
     }
     speed = runs["delay"].rotation_speed.values
@@ -420,9 +427,7 @@ def test_friction_torque_at_rest_is_the_share_of_t_f_the_flats_carry(rest_torque
 def _excess_over_last_pass(run, n_blades):
     """max over samples of d(t) − n (U(t) − U(t')), t' the latest time the previous blade
     was at the bit's angle (interpolated on the time series), relative to d0."""
-    angle, position, depth = (
-        run[v].values for v in ("bit_angle", "bit_position", "depth_of_cut")
-    )
+    angle, position, depth = (run[v].values for v in ("bit_angle", "bit_position", "depth_of_cut"))
     sector = 2 * math.pi / n_blades
     excess = []
     for k in range(len(angle) // 2, len(angle), 7):
@@ -446,8 +451,9 @@ def test_the_bottom_hole_surface_bounds_the_depth_of_cut_through_stick_and_bounc
     # against positions held while lifted off and exceeds it by tens of d0
     ds = DrillString()
     runs = {
-        depth_of_cut: simulate(0.8, 2.0, duration=60.0, window=20.0, early_stop=False,
-                               depth_of_cut=depth_of_cut)  # fmt: skip
+        depth_of_cut: simulate(
+            0.8, 2.0, duration=60.0, window=20.0, early_stop=False, depth_of_cut=depth_of_cut
+        )  # fmt: skip
         for depth_of_cut in ("surface", "delay")
     }
     run = runs["surface"]

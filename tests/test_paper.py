@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from drillsweep import rightmost_root
+from drillsweep.checks import DETERMINED
 from drillsweep.numerics import layout
 from drillsweep.paper import POINTS, RESULTS, RUN, table3
 from drillsweep.solver import Simulator, simulate
@@ -78,10 +79,14 @@ def test_committed_fig5_map_is_what_the_engine_computes(model):
     stability_map = open_map(path)
     spec_yaml = stability_map.attrs["config_yaml"]
     assert "n_omega0: 200" in spec_yaml
-    # recompute a spread of points and compare their labels and steps exactly
+    # recompute a spread of the cells whose label the numerics decide (the map's flag,
+    # every cell checked by make paper) and compare their labels and steps exactly
+    determined = stability_map.determined.transpose("nu", "omega0").values == DETERMINED
+    assert stability_map.determined.attrs["comment"].endswith(
+        "(check.labels = all; drillsweep/checks.py)"
+    )
     rng = np.random.default_rng(5)
-    i = rng.integers(0, stability_map.sizes["nu"], 12)
-    j = rng.integers(0, stability_map.sizes["omega0"], 12)
+    i, j = np.argwhere(determined)[rng.choice(int(determined.sum()), 12, replace=False)].T
     physics = _physics_of(stability_map)
     simulator = Simulator(physics.drillstring, physics.law, physics.solver)
     for a, b in zip(i, j, strict=True):

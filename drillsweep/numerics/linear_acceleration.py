@@ -19,6 +19,7 @@ import types
 
 from numba import njit
 
+from .contacts import make_forces
 from .layout import (
     P_BLADES,
     P_CA,
@@ -34,7 +35,6 @@ from .layout import (
     P_OMEGA0,
     P_V0,
 )
-from .contacts import make_forces
 from .motion import accelerations
 
 NAME = "linear_acceleration"

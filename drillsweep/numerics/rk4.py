@@ -10,8 +10,8 @@ import types
 
 from numba import njit
 
-from .layout import P_DT
 from .contacts import make_forces
+from .layout import P_DT
 from .motion import accelerations
 from .statistics import CONTRACT
 

@@ -1,0 +1,108 @@
+"""Which labels the numerics decide: the per-cell ``determined`` flag of a map.
+
+A cell's label is **determined** when the same label comes out with the step halved and
+with the initial kick changed by a tiny relative amount (``check.kick_perturbation``,
+1e-6 by default), both far below anything the model's inputs are known to. Where it
+does not, two motions of the model compete for that cell and which one a run reaches is
+decided by the numerics, not by the model: the map flags the cell instead of reporting
+its label as a fact.
+
+The check costs two more runs per checked cell. ``check.labels = all`` checks every
+cell (``make paper``); ``candidates`` (the default) checks only the cells whose label
+could change, by a rule on the first run's own metrics (``candidates``):
+
+* the label involves stick, bounce or a failure (the band where motions coexist);
+* a neighbour of the cell has another label (the boundaries);
+* the second-half deviation lies within a factor of ten of the stationary tolerance;
+* the bit came within 10 % of d0 of losing contact, or within 10 % of Ω0 of stopping.
+
+Every other cell is ``presumed`` determined: a smooth stationary or oscillating run far
+from every threshold of the classifier, inside a region of its own label.
+``tests/test_checks.py`` runs both ways on one grid and finds no presumed cell that the
+full check calls undetermined; ``docs/reproduction.md`` gives the count on Fig. 5.
+"""
+
+import numpy as np
+
+from .labels import BIT_BOUNCE, FAILED, STICK_SLIP, STICK_SLIP_AND_BIT_BOUNCE
+from .outputs import METRIC_INDEX
+
+CHECK_MODES = ("candidates", "all", "off")
+# codes of the map's ``determined`` variable
+UNDETERMINED, DETERMINED, PRESUMED = 0, 1, 2
+DETERMINED_NAMES = ("undetermined", "determined", "presumed_determined")
+
+_DEVIATION = METRIC_INDEX["deviation_second_half"]
+_DEPTH_MIN = METRIC_INDEX["depth_of_cut_min"]
+_SPEED_MIN = METRIC_INDEX["rotation_speed_min"]
+_D0 = METRIC_INDEX["stationary_depth_of_cut"]
+_MOVING = (STICK_SLIP, BIT_BOUNCE, STICK_SLIP_AND_BIT_BOUNCE, FAILED)
+MARGIN = 10.0  # how far from a threshold of the classifier a cell must lie to be skipped
+
+
+def _has_other_neighbour(labels: np.ndarray) -> np.ndarray:
+    """Cells of a 2-D label array with a 4-neighbour of another label."""
+    other = np.zeros(labels.shape, bool)
+    other[1:] |= labels[1:] != labels[:-1]
+    other[:-1] |= labels[:-1] != labels[1:]
+    other[:, 1:] |= labels[:, 1:] != labels[:, :-1]
+    other[:, :-1] |= labels[:, :-1] != labels[:, 1:]
+    return other
+
+
+def candidates(
+    labels: np.ndarray,
+    metrics: np.ndarray,
+    shape: tuple[int, int],
+    rotation_speed: np.ndarray,
+    stationary_tolerance: float,
+) -> np.ndarray:
+    """Flat indices of the cells whose label could change (module docstring).
+
+    ``labels`` (P,) and ``metrics`` (P, N_METRICS) of the first runs over the grid of
+    ``shape`` (C order); ``rotation_speed`` (P,) is each cell's Ω0 [rad/s].
+    """
+    labels = np.asarray(labels)
+    with np.errstate(invalid="ignore"):
+        deviation = metrics[:, _DEVIATION]
+        near_tolerance = (deviation >= stationary_tolerance / MARGIN) & (
+            deviation <= stationary_tolerance * MARGIN
+        )
+        grazing = metrics[:, _DEPTH_MIN] < metrics[:, _D0] / MARGIN
+        stopping = metrics[:, _SPEED_MIN] < rotation_speed / MARGIN
+    could_change = (
+        np.isin(labels, _MOVING)
+        | _has_other_neighbour(labels.reshape(shape)).ravel()
+        | near_tolerance
+        | grazing
+        | stopping
+        | ~np.isfinite(deviation)
+    )
+    return np.flatnonzero(could_change)
+
+
+def determination(labels: np.ndarray, rechecks: list[np.ndarray], checked: np.ndarray):
+    """The ``determined`` codes (P,) int8: checked cells whose label every recheck gives
+    again are DETERMINED, the other checked ones UNDETERMINED, unchecked ones PRESUMED."""
+    labels = np.asarray(labels)
+    codes = np.full(labels.size, PRESUMED, dtype=np.int8)
+    same = np.ones(checked.size, bool)
+    for again in rechecks:
+        same &= np.asarray(again)[checked] == labels[checked]
+    codes[checked] = np.where(same, DETERMINED, UNDETERMINED)
+    return codes
+
+
+def flag_attributes(mode: str, perturbation: float) -> dict:
+    """CF flag attributes of the map's ``determined`` variable."""
+    return {
+        "long_name": "whether the numerics decide the cell's label",
+        "flag_values": np.arange(len(DETERMINED_NAMES), dtype=np.int8),
+        "flag_meanings": " ".join(DETERMINED_NAMES),
+        "comment": (
+            "determined: the same label at dt/2 and with the kick changed by a relative "
+            f"{perturbation:g}; undetermined: not; presumed_determined: not checked, far "
+            f"from every threshold of the classifier (check.labels = {mode}; "
+            "drillsweep/checks.py)"
+        ),
+    }

@@ -1,0 +1,58 @@
+"""The determined flag: which labels the numerics decide (drillsweep/checks.py)."""
+
+import numpy as np
+import pytest
+from conftest import FAST
+
+from drillsweep import ParameterError
+from drillsweep.checks import DETERMINED, PRESUMED, UNDETERMINED, candidates, determination
+from drillsweep.outputs import METRIC_INDEX, N_METRICS
+from drillsweep.sweep import sweep_map, sweep_spec
+
+# a strip across the stick band and the stationary boundary of the original model
+GRID = ("grid.omega0_min=0.5", "grid.omega0_max=6.5", "grid.n_omega0=13",
+        "grid.nu_min=0.5", "grid.nu_max=2.5", "grid.n_nu=5")  # fmt: skip
+
+
+def test_determination_compares_every_recheck_with_the_first_run():
+    labels = np.array([0, 1, 4, 1, 0])
+    half = np.array([0, 1, 1, 1, 9])
+    kicked = np.array([0, 4, 4, 1, 9])
+    codes = determination(labels, [half, kicked], np.array([0, 1, 2]))
+    assert codes.tolist() == [DETERMINED, UNDETERMINED, UNDETERMINED, PRESUMED, PRESUMED]
+
+
+def test_candidates_are_the_cells_near_a_threshold_or_another_label():
+    shape = (1, 5)
+    labels = np.array([0, 0, 0, 1, 1])
+    metrics = np.zeros((5, N_METRICS))
+    metrics[:, METRIC_INDEX["stationary_depth_of_cut"]] = 1.0
+    metrics[:, METRIC_INDEX["depth_of_cut_min"]] = 1.0
+    metrics[:, METRIC_INDEX["rotation_speed_min"]] = 10.0
+    metrics[:, METRIC_INDEX["deviation_second_half"]] = [1e-6, 5e-4, 1e-6, 0.5, 0.5]
+    # cell 1 lies near the tolerance, cells 2 and 3 on the boundary; 0 and 4 far from all
+    assert candidates(labels, metrics, shape, np.full(5, 10.0), 1e-3).tolist() == [1, 2, 3]
+    metrics[4, METRIC_INDEX["depth_of_cut_min"]] = 0.05  # within 10 % of losing contact
+    assert 4 in candidates(labels, metrics, shape, np.full(5, 10.0), 1e-3)
+
+
+def test_the_cells_the_check_skips_are_determined_in_the_full_check(tmp_path):
+    common = ("model=original", *GRID, f"output.run_dir={tmp_path}/runs")
+    full = sweep_map(*common, "check.labels=all", f"output.path={tmp_path}/all.nc")
+    quick = sweep_map(*common, f"output.path={tmp_path}/candidates.nc")
+    assert full.determined.attrs["flag_meanings"].split()[UNDETERMINED] == "undetermined"
+    codes_full, codes_quick = full.determined.values, quick.determined.values
+    assert (codes_full == UNDETERMINED).sum() > 0  # the stick band has undecided cells
+    presumed = codes_quick == PRESUMED
+    assert presumed.sum() > 10  # the check skips a part of the grid ...
+    assert np.all(codes_full[presumed] == DETERMINED)  # ... that the full check decides
+    checked = ~presumed
+    assert np.array_equal(codes_full[checked], codes_quick[checked])
+    np.testing.assert_array_equal(full.label.values, quick.label.values)
+
+
+def test_check_settings_are_validated_by_name(composer):
+    with pytest.raises(ParameterError, match="check.labels"):
+        sweep_spec(composer(*FAST, "check.labels=some"))
+    with pytest.raises(ParameterError, match="check.kick_perturbation"):
+        sweep_spec(composer(*FAST, "check.kick_perturbation=0.5"))
