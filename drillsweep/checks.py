@@ -14,7 +14,8 @@ could change, by a rule on the first run's own metrics (``candidates``):
 * the label involves stick, bounce or a failure (the band where motions coexist);
 * a neighbour of the cell has another label (the boundaries);
 * the second-half deviation lies within a factor of ten of the stationary tolerance;
-* the bit came within 10 % of d0 of losing contact, or within 10 % of Ω0 of stopping.
+* the depth of cut came within 30 % of d0 of zero (contact nearly lost), or the
+  rotation speed within 10 % of Ω0 of zero.
 
 Every other cell is ``presumed`` determined: a smooth stationary or oscillating run far
 from every threshold of the classifier, inside a region of its own label.
@@ -38,6 +39,10 @@ _SPEED_MIN = METRIC_INDEX["rotation_speed_min"]
 _D0 = METRIC_INDEX["stationary_depth_of_cut"]
 _MOVING = (STICK_SLIP, BIT_BOUNCE, STICK_SLIP_AND_BIT_BOUNCE, FAILED)
 MARGIN = 10.0  # how far from a threshold of the classifier a cell must lie to be skipped
+# the depth of cut, relative to d0, below which contact counts as nearly lost: at 0.1 the
+# rule skipped 9 of the 1 316 cells of the Fig. 5 maps that the full check calls
+# undetermined (oscillating cells at ω0 < 2.2 reaching 0.11-0.29 d0), at 0.3 none
+CONTACT_MARGIN = 0.3
 
 
 def _has_other_neighbour(labels: np.ndarray) -> np.ndarray:
@@ -68,7 +73,7 @@ def candidates(
         near_tolerance = (deviation >= stationary_tolerance / MARGIN) & (
             deviation <= stationary_tolerance * MARGIN
         )
-        grazing = metrics[:, _DEPTH_MIN] < metrics[:, _D0] / MARGIN
+        grazing = metrics[:, _DEPTH_MIN] < CONTACT_MARGIN * metrics[:, _D0]
         stopping = metrics[:, _SPEED_MIN] < rotation_speed / MARGIN
     could_change = (
         np.isin(labels, _MOVING)

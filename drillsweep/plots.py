@@ -198,3 +198,37 @@ def plot_fig5(maps: dict, path=None):
         )
         plt.close(fig)
     return fig
+
+
+def plot_convergence(reports: list[dict], path=None):
+    """Per model and band: the share of non-stationary cells within tolerance of the
+    finest step, and the share of cells whose label changes, against the step.
+
+    ``reports`` are ``ConvergenceReport.as_dict()`` values (``results/convergence.json``).
+    """
+    fig, axes = plt.subplots(
+        2, len(reports), figsize=(4.6 * len(reports), 6.0), squeeze=False, constrained_layout=True
+    )
+    for column, report in enumerate(reports):
+        steps_ms = np.array(report["steps_s"]) * 1e3
+        top, bottom = axes[0, column], axes[1, column]
+        for name, band in report["bands"].items():
+            shares = [np.nan if s is None else 100 * s for s in band["within_tolerance_of_finest"]]
+            top.semilogx(steps_ms[:-1], shares, "o-", label=name)
+            bottom.semilogx(
+                steps_ms[:-1], 100 * np.array(band["label_change_per_halving"]), "o-", label=name
+            )
+        for ax in (top, bottom):
+            ax.set_xticks(steps_ms[:-1], [f"{s:g}" for s in steps_ms[:-1]])
+            ax.minorticks_off()
+        top.set_title(f"{report['model']} model")
+        top.set_ylabel("non-stationary cells within\ntolerance of the finest step [%]")
+        top.set_ylim(0, 102)
+        bottom.set_ylabel("cells whose label changes\nwhen the step is halved [%]")
+        bottom.set_xlabel("time step dt [ms]")
+        top.legend(fontsize=7)
+    if path is not None:
+        for suffix in (".png", ".pdf"):
+            fig.savefig(f"{path}{suffix}", dpi=130)
+        plt.close(fig)
+    return fig

@@ -439,7 +439,7 @@ def _previous_configurations(spec: SweepSpec) -> list[str]:
     """Messages on earlier run directories of this output that used other settings."""
     import yaml
 
-    ignored = ("parallel.", "output.", "hydra.")
+    ignored = ("parallel.", "output.", "hydra.", "check.")
     mine = {
         k: v
         for k, v in _flatten(yaml.safe_load(spec.config_yaml) or {}).items()

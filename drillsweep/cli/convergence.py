@@ -25,6 +25,7 @@ def main(argv=None) -> None:
     parser.add_argument("--fractions", type=float, default=0.03, help="fraction tolerance")
     parser.add_argument("--maps", default="results/sweep/convergence")
     parser.add_argument("--output", default="results/convergence.json")
+    parser.add_argument("--figure", default="docs/figures/convergence", help="without suffix")
     parser.add_argument("overrides", nargs="*", help="further sweep overrides (key=value)")
     args = parser.parse_args(argv)
     check_integer("--n", args.n, lower=2)
@@ -47,6 +48,7 @@ def main(argv=None) -> None:
                     f"solver.dt={dt!r}",
                     f"output.path={maps_dir / f'{model}_dt{k}.nc'}",
                     f"output.run_dir={maps_dir / 'runs'}",
+                    "check.labels=off",  # the maps are compared whole, cell by cell
                     *args.overrides,
                     progress=True,
                 )
@@ -54,7 +56,11 @@ def main(argv=None) -> None:
         report = compare(maps, model, rel=args.rel, fraction_tol=args.fractions)
         print(report, flush=True)
         reports.append(report)
-    print(f"written to {write_report(reports, args.output)}")
+    from ..plots import plot_convergence
+
+    written = write_report(reports, args.output)
+    plot_convergence([r.as_dict() for r in reports], args.figure)
+    print(f"written to {written} and {args.figure}.png")
 
 
 if __name__ == "__main__":
