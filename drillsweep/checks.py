@@ -13,7 +13,9 @@ could change, by a rule on the first run's own metrics (``candidates``):
 
 * the label involves stick, bounce or a failure (the band where motions coexist);
 * a neighbour of the cell has another label (the boundaries);
-* the second-half deviation lies within a factor of ten of the stationary tolerance;
+* the second-half deviation lies within a factor of ten of a threshold the classifier
+  compares it with: the stationary tolerance, or the ceiling below which a resolved
+  decay counts as stationary (``labels.DECAY_CEILING``);
 * the depth of cut came within 30 % of d0 of zero (contact nearly lost), or the
   rotation speed within 10 % of Ω0 of zero.
 
@@ -25,7 +27,7 @@ full check calls undetermined; ``docs/reproduction.md`` gives the count on Fig. 
 
 import numpy as np
 
-from .labels import BIT_BOUNCE, FAILED, STICK_SLIP, STICK_SLIP_AND_BIT_BOUNCE
+from .labels import BIT_BOUNCE, DECAY_CEILING, FAILED, STICK_SLIP, STICK_SLIP_AND_BIT_BOUNCE
 from .outputs import METRIC_INDEX
 
 CHECK_MODES = ("candidates", "all", "off")
@@ -70,9 +72,9 @@ def candidates(
     labels = np.asarray(labels)
     with np.errstate(invalid="ignore"):
         deviation = metrics[:, _DEVIATION]
-        near_tolerance = (deviation >= stationary_tolerance / MARGIN) & (
-            deviation <= stationary_tolerance * MARGIN
-        )
+        near_tolerance = np.zeros(deviation.shape, bool)
+        for threshold in (stationary_tolerance, DECAY_CEILING):
+            near_tolerance |= (deviation >= threshold / MARGIN) & (deviation <= threshold * MARGIN)
         grazing = metrics[:, _DEPTH_MIN] < CONTACT_MARGIN * metrics[:, _D0]
         stopping = metrics[:, _SPEED_MIN] < rotation_speed / MARGIN
     could_change = (

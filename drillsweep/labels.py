@@ -13,9 +13,12 @@ Rules (over the evaluation window, the last ``window`` seconds of the run):
   contact loss below that clearance lasts a few steps, comes and goes with the step
   size, and does not count;
 * ``stick_slip_and_bit_bounce``: both;
-* ``stationary``: neither, and the perturbation died out in both motions: over the
+* ``stationary``: neither, and the perturbation dies out in both motions: over the
   second half of the window max |Φ̇ − Ω0|/Ω0 and max |d − d0|/d0 both stay below
-  ``stationary_tolerance`` (default 1e-3);
+  ``stationary_tolerance`` (default 1e-3), or the run resolves their decay: the second
+  half's maximum deviation is below ``DECAY_CEILING`` (5 %) and smaller than the first
+  half's by a rate of at least ``DECAY_RATE`` (0.025 1/s, a fall by 22 % over the 10 s
+  between the halves of a 20 s window);
 * ``oscillating``: neither, and a vibration of larger relative amplitude remains
   (a limit cycle, or a perturbation that decays too slowly to die out in the run);
 * ``failed``: the kernel returned a non-zero status (``outputs.STATUSES``).
@@ -35,6 +38,19 @@ FAILED = LABEL_CODES["failed"]
 _STICK = METRIC_INDEX["stick_fraction"]
 _DEPTH_MIN = METRIC_INDEX["depth_of_cut_min"]
 _DEVIATION = METRIC_INDEX["deviation_second_half"]
+_DEVIATION_FIRST = METRIC_INDEX["deviation_first_half"]
+_WINDOW = METRIC_INDEX["window_length"]
+
+# A perturbation near the stability boundary decays at a few hundredths per second and
+# is still above the tolerance after 60 s; its decay between the two halves of the
+# window is what decides it. The maxima of a settled limit cycle move by less than
+# 0.01 1/s between the halves (99 % of the oscillating cells of both Fig. 5 maps), so a
+# rate 2.5 times that is a resolved decay; the ceiling keeps large motions (limit cycles
+# reach 0.6 and more) out of the rule. On the original Fig. 5 map the rule labels
+# stationary exactly the 200 cells of the column just right of the linear boundary,
+# whose measured rates (-0.063 to -0.033 1/s) are the linear theory's (-0.062 to -0.032).
+DECAY_RATE = 0.025  # [1/s]
+DECAY_CEILING = 0.05  # [1] relative deviation
 _D0 = METRIC_INDEX["stationary_depth_of_cut"]
 
 
@@ -42,10 +58,13 @@ def classify_many(statuses, metrics, stationary_tolerance: float, bounce_toleran
     """Label codes (int8) of runs from their statuses (P,) and metrics (P, N_METRICS)."""
     statuses = np.asarray(statuses)
     metrics = np.asarray(metrics, dtype=float).reshape(statuses.size, -1)
-    with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore"):
         stuck = metrics[:, _STICK] > 0.0
         loose = metrics[:, _DEPTH_MIN] < -bounce_tolerance * metrics[:, _D0]
-        settled = metrics[:, _DEVIATION] <= stationary_tolerance
+        deviation, first = metrics[:, _DEVIATION], metrics[:, _DEVIATION_FIRST]
+        rate = np.log(deviation / first) / (0.5 * metrics[:, _WINDOW])
+        decaying = (deviation < DECAY_CEILING) & (rate <= -DECAY_RATE)
+        settled = (deviation <= stationary_tolerance) | decaying
     labels = np.where(settled, STATIONARY, OSCILLATING)
     labels = np.where(loose, BIT_BOUNCE, labels)
     labels = np.where(stuck, STICK_SLIP, labels)

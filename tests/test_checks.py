@@ -29,11 +29,13 @@ def test_candidates_are_the_cells_near_a_threshold_or_another_label():
     metrics[:, METRIC_INDEX["stationary_depth_of_cut"]] = 1.0
     metrics[:, METRIC_INDEX["depth_of_cut_min"]] = 1.0
     metrics[:, METRIC_INDEX["rotation_speed_min"]] = 10.0
-    metrics[:, METRIC_INDEX["deviation_second_half"]] = [1e-6, 5e-4, 1e-6, 0.5, 0.5]
+    metrics[:, METRIC_INDEX["deviation_second_half"]] = [1e-6, 5e-4, 1e-6, 0.8, 0.8]
     # cell 1 lies near the tolerance, cells 2 and 3 on the boundary; 0 and 4 far from all
     assert candidates(labels, metrics, shape, np.full(5, 10.0), 1e-3).tolist() == [1, 2, 3]
     metrics[4, METRIC_INDEX["depth_of_cut_min"]] = 0.25  # within 30 % of losing contact
     assert 4 in candidates(labels, metrics, shape, np.full(5, 10.0), 1e-3)
+    metrics[0, METRIC_INDEX["deviation_second_half"]] = 0.2  # near the decay ceiling, 5 %
+    assert 0 in candidates(labels, metrics, shape, np.full(5, 10.0), 1e-3)
 
 
 def test_the_cells_the_check_skips_are_determined_in_the_full_check(tmp_path):

@@ -463,3 +463,24 @@ def test_the_bottom_hole_surface_bounds_the_depth_of_cut_through_stick_and_bounc
     assert _excess_over_last_pass(runs["delay"], ds.n_blades) > 1.0
     # the hole deepens at the feed on average, which the bit's own window mean need not
     assert run.attrs["penetration_rate"] == pytest.approx(run.attrs["feed_velocity_top"], rel=0.2)
+
+
+def test_a_perturbation_decaying_too_slowly_to_die_out_is_stationary_by_its_decay():
+    # just right of the linear boundary the kick decays at a few hundredths per second:
+    # still above the tolerance after 60 s, its decay between the halves of the window
+    # is measured at the linear theory's rate (a second method), and labels it stationary
+    from drillsweep.labels import DECAY_RATE
+
+    point = (5.2387, 1.0)
+    growth = rightmost_root(*point).real
+    assert -0.1 < growth < -DECAY_RATE
+    label, metrics = simulate_point(*point)
+    assert metrics["deviation_second_half"] > SolverOptions().stationary_tolerance
+    rate = math.log(metrics["deviation_second_half"] / metrics["deviation_first_half"]) / (
+        0.5 * metrics["window_length"]
+    )
+    assert rate == pytest.approx(growth, rel=0.1)
+    assert label == "stationary"
+    # left of the boundary the kick grows into a limit cycle: not stationary
+    assert rightmost_root(5.18, 1.0).real > 0
+    assert simulate_point(5.18, 1.0)[0] == "oscillating"
