@@ -5,7 +5,9 @@ of it (each an ordinary sweep, resumed from its tiles). Cells fall into three ba
 the plane: the stick band (ω0 < 2), the cells that the linear theory calls unstable, and
 those it calls stable. Per band the report gives
 
-* the share of cells whose label changes from one step to the next;
+* the share of cells whose label changes from one step to the next, over all cells and
+  over the cells whose label the first map calls determined (its ``determined`` flag,
+  when it has one: the same label at dt/2 and with the kick perturbed);
 * among the cells that are not stationary at both the configured step and the finest,
   the share whose amplitudes (rotation speed, depth of cut) agree within ``rel`` of the
   finest step's, relatively, and whose time fractions (stick, rest, bounce) agree within
@@ -21,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from .checks import UNDETERMINED
 from .outputs import LABEL_CODES
 
 AMPLITUDES = ("rotation_speed_amplitude", "depth_of_cut_amplitude")
@@ -77,6 +80,15 @@ class ConvergenceReport:
         ]
         for name, band in self.bands.items():
             changes = ", ".join(f"{c:.2%}" for c in band["label_change_per_halving"])
+            if band["determined_label_change_per_halving"] is not None:
+                changes += (
+                    " (determined cells: "
+                    + ", ".join(
+                        "-" if c is None else f"{c:.2%}"
+                        for c in band["determined_label_change_per_halving"]
+                    )
+                    + ")"
+                )
             shares = ", ".join(
                 "-" if s is None else f"{s:.1%}" for s in band["within_tolerance_of_finest"]
             )
@@ -99,6 +111,15 @@ def compare(maps: list[xr.Dataset], model: str, rel: float = 0.03, fraction_tol:
             float(np.mean(a.label.values[mask] != b.label.values[mask])) if mask.any() else 0.0
             for a, b in zip(maps[:-1], maps[1:], strict=True)
         ]
+        determined_changes = None
+        if "determined" in maps[0]:
+            decided = mask & (maps[0].determined.values != UNDETERMINED)
+            determined_changes = [
+                float(np.mean(a.label.values[decided] != b.label.values[decided]))
+                if decided.any()
+                else None
+                for a, b in zip(maps[:-1], maps[1:], strict=True)
+            ]
         moving = mask & (maps[0].label.values != stationary) & (fine.label.values != stationary)
         shares = [  # None: no cell of the band moves at both steps
             float(np.mean(agreement(m, fine, rel, fraction_tol)[moving])) if moving.any() else None
@@ -108,6 +129,7 @@ def compare(maps: list[xr.Dataset], model: str, rel: float = 0.03, fraction_tol:
             "cells": int(mask.sum()),
             "nonstationary_cells": int(moving.sum()),
             "label_change_per_halving": changes,
+            "determined_label_change_per_halving": determined_changes,
             "within_tolerance_of_finest": shares,
         }
     return report

@@ -33,10 +33,13 @@ def test_bands_label_changes_and_agreement_are_counted_per_cell():
     amplitude = [[1.0, 1.02, 1.05, 1.0], [1.0, 1.0, 1.0, 1.0]]  # one cell 5 % off
     rest = [[0.3, 0.3, 0.3, 0.3], [0.3, 0.3, 0.34, 0.3]]  # one cell 0.04 off
     coarse = _map(1e-3, coarse_labels, amplitude, rest)
+    # the stick-band cell that changes is flagged undetermined: no determined cell changes
+    coarse["determined"] = (("nu", "omega0"), np.array([[0, 1, 1, 1], [1, 1, 1, 1]], np.int8))
     report = compare([coarse, fine], "toy", rel=0.03, fraction_tol=0.03)
     bands = report.bands
     assert bands["omega0 < 2"]["cells"] == 2
     assert bands["omega0 < 2"]["label_change_per_halving"] == [0.5]
+    assert bands["omega0 < 2"]["determined_label_change_per_halving"] == [0.0]
     assert bands["omega0 < 2"]["nonstationary_cells"] == 1
     assert bands["linearly unstable"]["cells"] == 4
     assert bands["linearly unstable"]["label_change_per_halving"] == [0.0]

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from drillsweep import rightmost_root
-from drillsweep.checks import DETERMINED
+from drillsweep.checks import DETERMINED, UNDETERMINED
 from drillsweep.numerics import layout
 from drillsweep.paper import POINTS, RESULTS, RUN, table3
 from drillsweep.solver import Simulator, simulate
@@ -132,3 +132,27 @@ def test_the_hole_deepens_in_every_cell_of_the_committed_maps(model):
     # (to the perturbation early stop leaves, 2e-5 seen; the tolerance 1e-4 is early
     # stop's own)
     np.testing.assert_allclose(rate[stationary], feed[stationary], rtol=1e-4)
+
+
+@pytest.mark.parametrize("model", ["original", "improved"])
+def test_undetermined_cells_of_the_committed_maps_keep_their_counts_per_band(model):
+    # cells whose label the numerics do not decide are compared by counts, not one by
+    # one: recomputed here, each label's count per band must be within 25 % (or 10
+    # cells) of the committed map's; on the machine that wrote the maps they are equal
+    from drillsweep.convergence import bands
+
+    stability_map = open_map(ROOT / RESULTS / f"fig5_{model}.nc")
+    physics = _physics_of(stability_map)
+    simulator = Simulator(physics.drillstring, physics.law, physics.solver)
+    flags = stability_map.determined.transpose("nu", "omega0").values
+    committed = stability_map.label.transpose("nu", "omega0").values
+    recomputed = committed.copy()
+    for a, b in np.argwhere(flags == UNDETERMINED):
+        w, v = float(stability_map.omega0[b]), float(stability_map.nu[a])
+        recomputed[a, b] = simulator.run(w, v).label
+    for name, mask in bands(stability_map).items():
+        cells = mask & (flags == UNDETERMINED)
+        for code in np.unique(committed[cells]):
+            before = int((committed[cells] == code).sum())
+            after = int((recomputed[cells] == code).sum())
+            assert abs(after - before) <= max(10, 0.25 * before), (name, code, before, after)

@@ -48,7 +48,8 @@ def main(argv=None) -> None:
                     f"solver.dt={dt!r}",
                     f"output.path={maps_dir / f'{model}_dt{k}.nc'}",
                     f"output.run_dir={maps_dir / 'runs'}",
-                    "check.labels=off",  # the maps are compared whole, cell by cell
+                    # the first map says which of its labels the numerics decide
+                    f"check.labels={'all' if k == 0 else 'off'}",
                     *args.overrides,
                     progress=True,
                 )
