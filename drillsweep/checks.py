@@ -47,7 +47,7 @@ MARGIN = 10.0  # how far from a threshold of the classifier a cell must lie to b
 CONTACT_MARGIN = 0.3
 
 
-def _has_other_neighbour(labels: np.ndarray) -> np.ndarray:
+def has_other_neighbour(labels: np.ndarray) -> np.ndarray:
     """Cells of a 2-D label array with a 4-neighbour of another label."""
     other = np.zeros(labels.shape, bool)
     other[1:] |= labels[1:] != labels[:-1]
@@ -79,7 +79,7 @@ def candidates(
         stopping = metrics[:, _SPEED_MIN] < rotation_speed / MARGIN
     could_change = (
         np.isin(labels, _MOVING)
-        | _has_other_neighbour(labels.reshape(shape)).ravel()
+        | has_other_neighbour(labels.reshape(shape)).ravel()
         | near_tolerance
         | grazing
         | stopping

@@ -35,12 +35,12 @@ from joblib import Parallel, delayed, parallel_config
 from omegaconf import DictConfig, OmegaConf
 
 from . import __version__
-from .checks import CHECK_MODES, candidates, determination
+from .checks import CHECK_MODES, UNDETERMINED, candidates, determination
 from .config import drillstring_from_config, section
 from .laws import BitRockLaw, make_law
 from .outputs import LABEL_NAMES, N_METRICS
 from .parameters import DrillString
-from .plane import NU_MAX, OMEGA0_RANGE
+from .plane import NU_MAX, OMEGA0_RANGE, to_dimensional
 from .solver import Simulator, SolverOptions
 from .storage import UNKNOWN_HOST, load_tiles, save_tile
 from .validation import ParameterError, check_choice, check_integer, check_real
@@ -222,17 +222,19 @@ def sweep_spec(cfg: DictConfig) -> SweepSpec:
     solver.check_memory(n_jobs if parallel["backend"] == "loky" else 1)
     output = section(cfg, "output")
     check_output_path("output.path", output["path"], bool(output.get("overwrite", False)))
-    checking = section(cfg, "check") if "check" in cfg else {}
-    check_mode = check_choice("check.labels", checking.get("labels", "candidates"), CHECK_MODES)
+    checking = section(cfg, "check")
+    check_mode = check_choice("check.labels", checking["labels"], CHECK_MODES)
     perturbation = check_real(
         "check.kick_perturbation",
-        checking.get("kick_perturbation", 1e-6),
+        checking["kick_perturbation"],
         lower=0.0,
         upper=1e-3,
         lower_open=True,
     )
-    if check_mode != "off":
-        SolverOptions(**{**section(cfg, "solver"), "dt": solver.dt / 2})  # its memory, now
+    if check_mode != "off":  # the recheck at dt/2 keeps twice the buffers: refused now
+        dataclasses.replace(solver, dt=solver.dt / 2).check_memory(
+            n_jobs if parallel["backend"] == "loky" else 1
+        )
     return SweepSpec(
         physics=Physics(drillstring, law, solver),
         omega0=omega0,
@@ -686,8 +688,7 @@ def check_labels(spec: SweepSpec, merged: dict) -> np.ndarray | None:
     if spec.check == "all":
         checked = np.arange(spec.n_points)
     else:
-        omega0, _ = spec.flat_points()
-        rotation_speed = omega0 * spec.physics.drillstring.torsional_natural_frequency
+        rotation_speed, _ = to_dimensional(*spec.flat_points(), spec.physics.drillstring)
         checked = candidates(
             labels,
             merged["metrics"],
@@ -704,7 +705,7 @@ def check_labels(spec: SweepSpec, merged: dict) -> np.ndarray | None:
         print(
             f"label check: {checked.size} of {spec.n_points} cells rerun at dt/2 and with "
             f"the kick changed by {spec.kick_perturbation:g}; "
-            f"{int((codes == 0).sum())} undetermined",
+            f"{int((codes == UNDETERMINED).sum())} undetermined",
             file=sys.stderr,
         )
     return codes

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from drillsweep.checks import has_other_neighbour
 from drillsweep.laws import make_law
 from drillsweep.solver import Simulator, SolverOptions
 
@@ -24,25 +25,12 @@ HERE = Path(__file__).resolve().parent
 PER_GROUP = 12
 
 
-def _on_boundary(label: np.ndarray) -> np.ndarray:
-    edge = np.zeros(label.shape, bool)
-    for axis in (0, 1):
-        for shift in (1, -1):
-            other = np.roll(label, shift, axis=axis)
-            valid = np.ones(label.shape, bool)
-            index = [slice(None)] * 2
-            index[axis] = 0 if shift == 1 else -1
-            valid[tuple(index)] = False
-            edge |= valid & (other != label)
-    return edge
-
-
 def draw(model: str, omega0_min: float) -> list[dict]:
     full = xr.open_dataset(f"results/paper/fig5_{model}.nc")
     half = xr.open_dataset(f"results/paper/fig5_{model}_half_step.nc")
     label = full.label.values
     settled = (label == half.label.values) & (full.omega0.values[None, :] >= omega0_min)
-    edge = _on_boundary(label)
+    edge = has_other_neighbour(label)
     law = make_law(model)
     runs = {
         kick: Simulator(law=law, options=SolverOptions(kick=kick))
@@ -78,7 +66,9 @@ def main() -> None:
     rows = kept + draw(model, omega0_min)
     with path.open("w", newline="") as f:
         f.write("\n".join(header) + "\n")
-        writer = csv.DictWriter(f, fieldnames=["model", "omega0", "nu", "label", "boundary"])
+        writer = csv.DictWriter(
+            f, fieldnames=["model", "omega0", "nu", "label", "boundary"], lineterminator="\n"
+        )
         writer.writeheader()
         writer.writerows(rows)
     print(f"{len(rows)} cells, {sum(r['model'] == model for r in rows)} of the {model} model")
