@@ -27,19 +27,6 @@ from numba import njit
 from .layout import P_CA, P_DT, P_KA, P_KT, P_OMEGA0, P_REST_PROPORTIONAL, P_V0, P_W0
 
 
-@njit(inline="always", error_model="numpy")
-def flats_share(par, limits, t, u):
-    """α: the share of W_f that the wear flats carry to hold a bit at axial rest.
-
-    The axial balance at U̇ = 0 with the cutting weight ``limits[2]``:
-    α W_f = W0 − K_a (U − V0 t) − W_c, clipped to [0, 1] (outside it the rest ends).
-    """
-    if limits[3] <= 0.0:
-        return 1.0
-    held = par[P_W0] - par[P_KA] * (u - par[P_V0] * t) - limits[2]
-    return min(max(held / limits[3], 0.0), 1.0)
-
-
 def make_forces(law):
     """The law's bit-rock forces in the contact modes, with the rest-torque reading.
 
@@ -53,7 +40,7 @@ def make_forces(law):
     @njit(inline="always", error_model="numpy")
     def forces(par, lp, t, u, d, f_t, f_w, branches, stick, rest):
         if rest and not stick and par[P_REST_PROPORTIONAL] != 0.0 and branches[1] != 0.0:
-            share = flats_share(par, holding_limits(lp, d, f_t, f_w), t, u)
+            share = flats_share(par, holding_limits(lp, d, f_t, f_w), t, u, d)
             branches = (branches[0], branches[1] * share, branches[2], branches[3])
         return bit_forces(lp, d, f_t, f_w, branches)
 
@@ -78,6 +65,19 @@ def _static_balance(par, t, u, phi, v, d, limits, stick):
     if contact and not stick:
         axial -= limits[2]
     return drive, cap_fwd, cap_bwd, axial
+
+
+@njit(inline="always", error_model="numpy")
+def flats_share(par, limits, t, u, d):
+    """α: the share of W_f that the wear flats carry to hold a bit at axial rest.
+
+    The axial force on a bit at rest (``_static_balance`` at U̇ = 0: the cutting weight
+    taken off) is α W_f; clipped to [0, 1], outside which the rest ends.
+    """
+    if limits[3] <= 0.0:
+        return 1.0
+    _, _, _, held = _static_balance(par, t, u, 0.0, 0.0, d, limits, False)
+    return min(max(held / limits[3], 0.0), 1.0)
 
 
 @njit(inline="always", error_model="numpy")

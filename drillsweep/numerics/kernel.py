@@ -275,22 +275,16 @@ def _digest(paths) -> str:
 
 
 _PACKAGE = Path(__file__).resolve().parent.parent
+_DIGESTED_FILES = [
+    *_PACKAGE.glob("numerics/*.py"),
+    *_PACKAGE.glob("laws/*.py"),
+    _PACKAGE / "outputs.py",
+]
 # taken once, as this module is imported, right after the parts it assembles: the digest
 # of the code this process compiles. Read again when a kernel is built, an edit of the
 # sources in between would file this process's code under the key of the edited one
-PACKAGE_DIGEST = _digest(
-    [*_PACKAGE.glob("numerics/*.py"), *_PACKAGE.glob("laws/*.py"), _PACKAGE / "outputs.py"]
-)  # fmt: skip
-
-
-_DIGESTED = {
-    path.resolve()
-    for path in [
-        *_PACKAGE.glob("numerics/*.py"),
-        *_PACKAGE.glob("laws/*.py"),
-        _PACKAGE / "outputs.py",
-    ]
-}
+PACKAGE_DIGEST = _digest(_DIGESTED_FILES)
+_DIGESTED = {path.resolve() for path in _DIGESTED_FILES}
 _MODULE_DIGESTS: dict = {}  # the digest of a module outside those, taken at its first use
 
 
