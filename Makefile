@@ -28,9 +28,10 @@ lint: install ## check style with ruff
 	$(VENV)/bin/ruff check drillsweep tests benchmarks
 	$(VENV)/bin/ruff format --check drillsweep tests benchmarks
 
-sweep: install ## default maps of both models into results/sweep/ (untracked), and their figure
+sweep: install ## default maps of both models, in the ω0–ν and the driller's plane, into results/sweep/ (untracked), and their figure
 	$(PY) -m drillsweep -m model=original,improved
-	$(PY) -m drillsweep plot results/sweep/fig5_default results/sweep/map_original.nc results/sweep/map_improved.nc
+	$(PY) -m drillsweep -m model=original,improved grid=wob_rpm 'output.path=results/sweep/wob_rpm_$${model.name}.nc'
+	$(PY) -m drillsweep plot results/sweep/fig5_default results/sweep/map_original.nc results/sweep/map_improved.nc results/sweep/wob_rpm_original.nc results/sweep/wob_rpm_improved.nc
 
 linear: install ## linear-stability map of the original model (200 x 200, seconds)
 	$(PY) -m drillsweep linear

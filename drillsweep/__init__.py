@@ -30,6 +30,7 @@ _PUBLIC = {
     "linear_stability_map": "linear_stability",
     "stability_boundary": "linear_stability",
     "open_map": "storage",
+    "open_maps": "storage",
     "stationary_boundary": "maps",
     "plot_map": "plots",
     "summarize": "maps",

@@ -6,7 +6,7 @@ config is turned into the objects that do the work (``sweep_spec``), before any
 simulation starts.
 
 Groups: ``model`` (original, improved), ``drillstring`` (table1), ``grid`` (default,
-fig5, quick), ``solver`` (default), ``parallel`` (local, dask), and ``output``.
+fig5, quick, wob_rpm), ``solver`` (default), ``parallel`` (local, dask), and ``output``.
 """
 
 from dataclasses import MISSING, dataclass, field, fields, make_dataclass
@@ -60,14 +60,21 @@ def register_law_config(law_class, *, as_option: bool = False) -> None:
 
 @dataclass
 class GridConfig:
-    """The tile of the dimensionless plane to map (inclusive bounds, linear spacing)."""
+    """The plane to map (inclusive bounds, linear spacing): ω0–ν, or W0–rpm (axes.py)."""
 
+    plane: str = "omega0_nu"  # or "wob_rpm", the driller's plane
     omega0_min: float = 0.5
     omega0_max: float = 12.0
     n_omega0: int = 47
     nu_min: float = 0.05
     nu_max: float = 2.5
     n_nu: int = 50
+    weight_on_bit_min: float = 8.0  # [kN]
+    weight_on_bit_max: float = 20.0  # [kN]
+    n_weight_on_bit: int = 31
+    rotary_speed_min: float = 20.0  # [rpm]
+    rotary_speed_max: float = 300.0  # [rpm]
+    n_rotary_speed: int = 29
 
 
 @dataclass
@@ -109,6 +116,8 @@ class Config:
     parallel: ParallelConfig = MISSING
     output: OutputConfig = field(default_factory=OutputConfig)
     check: CheckConfig = field(default_factory=CheckConfig)
+    # parameter axes: {section: {key: [values]}}, e.g. axes.model.crushing_angle=[120,135]
+    axes: dict[str, Any] = field(default_factory=dict)
 
 
 GROUPS = {

@@ -250,6 +250,13 @@ def rightmost_root(
     return complex(rightmost_roots(lin, nodes, polish=polish)[0])
 
 
+def growth_rates(omega0, nu, drillstring: DrillString | None = None, *, law=None):
+    """Growth rate [1/s] of the rightmost root at each point (ω0, ν) of flat arrays."""
+    omega0, nu = check_plane_point(np.atleast_1d(omega0), np.atleast_1d(nu))
+    lin = linearise(omega0, nu, drillstring or DrillString(), law=law or OriginalLaw())
+    return rightmost_roots(lin, default_nodes(lin)).real
+
+
 def linear_stability_map(
     omega0_values,
     nu_values,
@@ -313,13 +320,18 @@ def linear_stability_map(
     )
 
 
-def stability_boundary(stability_map: xr.Dataset, variable: str = "growth_rate", level=0.0):
-    """The curves where ``variable`` crosses ``level``: a list of (k, 2) arrays of (ω0, ν)."""
+def stability_boundary(
+    stability_map: xr.Dataset, variable: str = "growth_rate", level=0.0, dims=("nu", "omega0")
+):
+    """The curves where ``variable`` crosses ``level``: a list of (k, 2) arrays of
+    (column, row) coordinates of the 2-D plane ``dims`` = (rows, columns), (ω0, ν) by
+    default."""
     import contourpy
 
-    field = stability_map[variable].transpose("nu", "omega0").values.astype(float)
+    rows, columns = dims
+    field = stability_map[variable].transpose(rows, columns).values.astype(float)
     generator = contourpy.contour_generator(
-        stability_map["omega0"].values, stability_map["nu"].values, field
+        stability_map[columns].values, stability_map[rows].values, field
     )
     return [np.asarray(line) for line in generator.lines(level)]
 

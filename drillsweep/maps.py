@@ -15,9 +15,10 @@ import numpy as np
 import xarray as xr
 
 from .labels import cf_attributes, classify_many
-from .linear_stability import linear_stability_map, stability_boundary
+from .linear_stability import growth_rates, linear_stability_map, stability_boundary
 from .outputs import HALF_RANGES, LABEL_CODES, METRIC_INDEX, METRICS, RENAMED, STATUS_NAMES
 from .plane import to_dimensional
+from .validation import ParameterError
 
 
 def _git_commit() -> str:
@@ -39,26 +40,35 @@ def _metric(metrics: np.ndarray, name: str, shape) -> np.ndarray:
 
 
 def label_points(spec, merged: dict) -> np.ndarray:
-    """Label codes of the flattened grid from the stored statuses and metrics."""
-    solver = spec.physics.solver
-    return classify_many(
-        merged["statuses"], merged["metrics"], solver.stationary_tolerance, solver.bounce_tolerance
-    )
+    """Label codes of the flattened grid from the stored statuses and metrics.
+
+    Each slice of the sweep is labelled with its own solver's tolerances.
+    """
+    labels = np.empty(spec.n_points, dtype=np.int8)
+    for index, physics in enumerate(spec.slices):
+        part = slice(index * spec.plane_size, (index + 1) * spec.plane_size)
+        solver = physics.solver
+        labels[part] = classify_many(
+            merged["statuses"][part],
+            merged["metrics"][part],
+            solver.stationary_tolerance,
+            solver.bounce_tolerance,
+        )
+    return labels
 
 
 def build_map(spec, merged: dict, determined: np.ndarray | None = None) -> xr.Dataset:
     """Assemble the Dataset of a finished sweep from its merged tile arrays.
 
-    ``determined`` (P,) holds the codes of ``checks.determination``; without it the map
-    has no ``determined`` variable (a sweep with ``check.labels = off``).
+    Its dims are the sweep's (``spec.dims``: the parameter axes, then the plane's rows
+    and columns). ``determined`` (P,) holds the codes of ``checks.determination``;
+    without it the map has no ``determined`` variable (a sweep with ``check.labels = off``).
     """
     from . import __version__
 
     shape = spec.shape
     m = merged["metrics"]
-    ds_phys = spec.physics.drillstring
-    rotation_speed, feed_velocity = to_dimensional(spec.omega0, spec.nu, ds_phys)
-    dims = ("nu", "omega0")
+    dims = spec.dims
 
     def var(values, units, long_name):
         return (dims, values, {"units": units, "long_name": long_name})
@@ -92,16 +102,16 @@ def build_map(spec, merged: dict, determined: np.ndarray | None = None) -> xr.Da
     for name, (metric_name, long_name) in RENAMED.items():
         unit = METRICS[METRIC_INDEX[metric_name]].unit
         data[name] = var(_metric(m, metric_name, shape), unit, long_name)
-    law = spec.physics.law
-    if law.coupling(ds_phys, np.ones(1)) is not None:
-        linear = linear_stability_map(spec.omega0, spec.nu, ds_phys, law=law)
+    growth = _linear_growth_rates(spec)
+    if growth is not None:
         data["linear_growth_rate"] = var(
-            linear["growth_rate"].values, "1/s", "growth rate of the linear theory's rightmost root"
+            growth, "1/s", "growth rate of the linear theory's rightmost root"
         )
     solver = dataclasses.asdict(spec.physics.solver)
     attrs = {
         "title": f"drillsweep stability map, {spec.physics.law.model} model",
         "model": spec.physics.law.model,
+        "plane": "omega0_nu" if spec.in_omega0_nu else "wob_rpm",
         "drillsweep_version": __version__,
         "git_commit": _git_commit(),
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
@@ -112,31 +122,65 @@ def build_map(spec, merged: dict, determined: np.ndarray | None = None) -> xr.Da
         "Conventions": "CF-1.8",
         **{f"solver_{k}": (int(v) if isinstance(v, bool) else v) for k, v in solver.items()},
     }
-    return xr.Dataset(
-        data,
-        coords={
-            "omega0": ("omega0", spec.omega0, {"units": "1", "long_name": "ω0 = Ω0/ω_t"}),
-            "nu": ("nu", spec.nu, {"units": "1", "long_name": "ν = V0/v_ref"}),
-            "rotation_speed": (
-                "omega0",
-                np.asarray(rotation_speed),
-                {"units": "rad/s", "long_name": "top-drive rotation speed Ω0"},
-            ),
-            "feed_velocity": (
-                "nu",
-                np.asarray(feed_velocity),
-                {"units": "m/s", "long_name": "top-drive feed velocity V0"},
-            ),
-        },
-        attrs=attrs,
-    )
+    coords = {axis.name: axis.coordinate() for axis in (*spec.axes, *spec.plane)}
+    coords.update(_plane_coordinates(spec))
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def _linear_growth_rates(spec) -> np.ndarray | None:
+    """The linear theory's growth rate at every point, or None for a law without one."""
+    rates = []
+    for index, physics in enumerate(spec.slices):
+        law, drillstring = physics.law, physics.drillstring
+        if law.coupling(drillstring, np.ones(1)) is None:
+            return None
+        if spec.in_omega0_nu:  # the plane's grid at once, as the linear map computes it
+            linear = linear_stability_map(spec.omega0, spec.nu, drillstring, law=law)
+            rates.append(linear["growth_rate"].values.ravel())
+        else:
+            rates.append(growth_rates(*spec.slice_points(index), drillstring, law=law))
+    return np.concatenate(rates).reshape(spec.shape)
+
+
+def _plane_coordinates(spec) -> dict:
+    """The other plane's coordinates of every point: Ω0 and V0 of the ω0–ν plane, ω0
+    and ν of the driller's; over the plane's dims, or all dims where the slices differ."""
+    omega0, nu = (values.reshape(spec.shape) for values in spec.flat_points())
+    if spec.in_omega0_nu:
+        pairs = [
+            to_dimensional(*spec.slice_points(k), p.drillstring) for k, p in enumerate(spec.slices)
+        ]
+        rotation_speed = np.concatenate([p[0] for p in pairs]).reshape(spec.shape)
+        feed_velocity = np.concatenate([p[1] for p in pairs]).reshape(spec.shape)
+        fields = {
+            "rotation_speed": (rotation_speed, "omega0", "rad/s", "top-drive rotation speed Ω0"),
+            "feed_velocity": (feed_velocity, "nu", "m/s", "top-drive feed velocity V0"),
+        }
+    else:
+        fields = {
+            "omega0": (omega0, None, "1", "ω0 = Ω0/ω_t"),
+            "nu": (nu, None, "1", "ν = V0/v_ref of stationary drilling at this weight on bit"),
+        }
+    coords = {}
+    for name, (values, own_dim, units, long_name) in fields.items():
+        attrs = {"units": units, "long_name": long_name}
+        flat = values.reshape(-1, spec.plane_size)
+        if not np.all(flat == flat[0]):  # differs between slices: over every dim
+            coords[name] = (spec.dims, values, attrs)
+        elif own_dim is not None:  # a function of its own axis only
+            line = flat[0].reshape(spec.plane_shape)
+            index = spec.dims[-2:].index(own_dim)
+            coords[name] = (own_dim, line[:, 0] if index == 0 else line[0], attrs)
+        else:
+            coords[name] = (spec.dims[-2:], flat[0].reshape(spec.plane_shape), attrs)
+    return coords
 
 
 def summarize(stability_map: xr.Dataset) -> str:
     """A few lines on a saved map: model, grid, counts per label, boundary, provenance."""
     ds = stability_map
     lines = [f"{ds.attrs.get('title', 'map')}"]
-    for dim in ("omega0", "nu"):
+    for dim in ds["label"].dims:
         values = ds[dim].values
         lines.append(
             f"  {dim}: {values.size} points from {values.min():g} to {values.max():g} "
@@ -158,12 +202,14 @@ def summarize(stability_map: xr.Dataset) -> str:
                 f"{name} {int((flags == code).sum())}" for code, name in enumerate(flag_names)
             )
         )
-    curves = stationary_boundary(ds) if min(ds.sizes.values()) > 1 else []
+    two_d = ds["label"].ndim == 2 and min(ds["label"].shape) > 1
+    curves = stationary_boundary(ds) if two_d else []
     if curves:
         points = np.concatenate(curves)
+        column = plane_dims(ds)[1]
         lines.append(
-            f"  stationary boundary: {len(curves)} curve(s), ω0 from {points[:, 0].min():.3g} "
-            f"to {points[:, 0].max():.3g}"
+            f"  stationary boundary: {len(curves)} curve(s), {column} from "
+            f"{points[:, 0].min():.3g} to {points[:, 0].max():.3g}"
         )
     for key in ("drillsweep_version", "git_commit", "created", "compute_hosts", "fingerprint"):
         if key in ds.attrs:
@@ -171,11 +217,37 @@ def summarize(stability_map: xr.Dataset) -> str:
     return "\n".join(lines)
 
 
+# the planes of a map, (rows, columns): a 2-D slice over one of them is drawn with it
+PLANES = (("nu", "omega0"), ("weight_on_bit", "rotary_speed"))
+
+
+def plane_dims(stability_map) -> tuple[str, str]:
+    """(rows, columns) of a 2-D slice of a map: its plane's, or its label's two dims.
+
+    A map with more dims is refused, naming them: select a slice first, e.g.
+    ``ds.sel(crushing_angle=135)``.
+    """
+    dims = stability_map["label"].dims
+    if len(dims) != 2:
+        raise ParameterError(
+            "stability_map",
+            dims,
+            "a 2-D slice of a map over two of its dims (select the others first, e.g. "
+            "ds.isel(" + ", ".join(f"{d}=0" for d in dims[:-2]) + "))",
+        )
+    for rows, columns in PLANES:
+        if set(dims) == {rows, columns}:
+            return rows, columns
+    return dims
+
+
 def stationary_boundary(stability_map: xr.Dataset) -> list[np.ndarray]:
-    """Boundary of the stationary region: a list of (k, 2) arrays of (ω0, ν).
+    """Boundary of the stationary region of a 2-D slice: a list of (k, 2) arrays of
+    (column, row) coordinates, (ω0, ν) in the ω0–ν plane.
 
     The curves are the 0.5 contour of the indicator "label == stationary", so they run
     between the cell centres of stationary and non-stationary points.
     """
+    dims = plane_dims(stability_map)
     indicator = (stability_map["label"] == LABEL_CODES["stationary"]).astype(float)
-    return stability_boundary(indicator.to_dataset(name="stationary"), "stationary", 0.5)
+    return stability_boundary(indicator.to_dataset(name="stationary"), "stationary", 0.5, dims)

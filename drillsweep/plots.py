@@ -1,4 +1,4 @@
-"""Figures of the ω0–ν plane: label maps, Fig. 5, the linear-stability map.
+"""Figures of the maps: label maps of any 2-D slice, Fig. 5, the linear-stability map.
 
 Colours and names of the labels come from the one table of outputs (``outputs.py``).
 """
@@ -43,34 +43,40 @@ def save_figure(ax, path) -> None:
     plt.close(ax.figure)
 
 
-def as_label_map(stability_map) -> xr.Dataset:
-    """The map as a Dataset over (nu, omega0) with a ``label``; a clear error otherwise.
+def as_label_map(stability_map) -> tuple[xr.Dataset, tuple[str, str]]:
+    """A 2-D slice of a map with a ``label``, its dims (rows, columns) first, and those
+    dims; a clear error otherwise (``maps.plane_dims``).
 
     Takes a map Dataset (in any order of its dims) or its ``label`` DataArray.
     """
+    from .maps import plane_dims
+
     if isinstance(stability_map, xr.DataArray):
         stability_map = stability_map.to_dataset(name=stability_map.name or "label")
     if not isinstance(stability_map, xr.Dataset) or "label" not in stability_map:
         raise ParameterError(
             "stability_map", type(stability_map).__name__, "a drillsweep map (a Dataset with label)"
         )
-    if set(stability_map["label"].dims) != {"nu", "omega0"}:
-        raise ParameterError(
-            "stability_map", stability_map["label"].dims, "a label over the dims (nu, omega0)"
-        )
-    return stability_map.transpose("nu", "omega0", ...)
+    dims = plane_dims(stability_map)
+    return stability_map.transpose(*dims, ...), dims
+
+
+def axis_label(coordinate: xr.DataArray) -> str:
+    """``long name [units]`` of a map's coordinate."""
+    name = coordinate.attrs.get("long_name", coordinate.name)
+    return f"{name} [{coordinate.attrs.get('units', '1')}]"
 
 
 UNDETERMINED_HATCH = "xxxx"  # over the cells whose label the numerics decide (checks.py)
 
 
-def _undetermined(stability_map: xr.Dataset) -> np.ndarray | None:
-    """Cells flagged undetermined, over (nu, omega0); None for a map without the flag."""
+def _undetermined(stability_map: xr.Dataset, dims) -> np.ndarray | None:
+    """Cells flagged undetermined, over ``dims``; None for a map without the flag."""
     if "determined" not in stability_map:
         return None
     from .checks import UNDETERMINED
 
-    return stability_map["determined"].transpose("nu", "omega0").values == UNDETERMINED
+    return stability_map["determined"].transpose(*dims).values == UNDETERMINED
 
 
 def _cell_edges(centres: np.ndarray) -> np.ndarray:
@@ -81,12 +87,12 @@ def _cell_edges(centres: np.ndarray) -> np.ndarray:
     return np.concatenate([[2 * centres[0] - middle[0]], middle, [2 * centres[-1] - middle[-1]]])
 
 
-def _hatch_cells(ax, omega0: np.ndarray, nu: np.ndarray, mask: np.ndarray) -> None:
-    """Hatch the cells of ``mask`` (nu, omega0), each as its own rectangle."""
+def _hatch_cells(ax, columns: np.ndarray, rows: np.ndarray, mask: np.ndarray) -> None:
+    """Hatch the cells of ``mask`` (rows, columns), each as its own rectangle."""
     from matplotlib.collections import PatchCollection
     from matplotlib.patches import Rectangle
 
-    x, y = _cell_edges(omega0), _cell_edges(nu)
+    x, y = _cell_edges(columns), _cell_edges(rows)
     cells = [
         Rectangle((x[j], y[i]), x[j + 1] - x[j], y[i + 1] - y[i]) for i, j in np.argwhere(mask)
     ]
@@ -101,31 +107,34 @@ def plot_map(stability_map, ax=None, *, title: str | None = None, legend=True):
     """Label map of a sweep: one colour and legend entry per label, stationary boundary.
 
     ``stability_map`` is a map (``xarray.open_dataset`` of a drillsweep map) or its
-    ``label``; the legend stands outside the axes, right of the map. Cells whose label
-    the numerics do not decide (the map's ``determined`` flag) are hatched.
+    ``label``, over two dims: its plane (ω0–ν or weight on bit–rpm), or any 2-D slice of
+    a map with more dims (``ds.sel(crushing_angle=135)``, ``ds.isel(nu=10)``); the axes
+    are labelled with the coordinates' long names and units. The legend stands outside
+    the axes, right of the map. Cells whose label the numerics do not decide (the map's
+    ``determined`` flag) are hatched.
     """
     from matplotlib.colors import BoundaryNorm, ListedColormap
     from matplotlib.patches import Patch
 
     from .maps import stationary_boundary
 
-    stability_map = as_label_map(stability_map)
+    stability_map, (rows, columns) = as_label_map(stability_map)
     if ax is None:
         _, ax = plt.subplots(figsize=(8.2, 4.5), constrained_layout=True)
     cmap = ListedColormap([LABEL_COLOURS[name] for name in LABEL_NAMES])
     norm = BoundaryNorm(np.arange(len(LABEL_NAMES) + 1) - 0.5, cmap.N)
     ax.pcolormesh(
-        stability_map["omega0"],
-        stability_map["nu"],
+        stability_map[columns],
+        stability_map[rows],
         stability_map["label"].values,
         cmap=cmap,
         norm=norm,
         shading="nearest",
     )
-    undetermined = _undetermined(stability_map)
-    two_d = min(stability_map.sizes["nu"], stability_map.sizes["omega0"]) > 1
+    undetermined = _undetermined(stability_map, (rows, columns))
+    two_d = min(stability_map.sizes[rows], stability_map.sizes[columns]) > 1
     if undetermined is not None and undetermined.any():
-        _hatch_cells(ax, stability_map["omega0"].values, stability_map["nu"].values, undetermined)
+        _hatch_cells(ax, stability_map[columns].values, stability_map[rows].values, undetermined)
     if two_d:
         for curve in stationary_boundary(stability_map):
             ax.plot(curve[:, 0], curve[:, 1], color="k", lw=1.5)
@@ -144,39 +153,62 @@ def plot_map(stability_map, ax=None, *, title: str | None = None, legend=True):
             handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7,
             frameon=False,
         )  # fmt: skip
-    ax.set_xlabel("ω0 = Ω0/ω_t [1]")
-    ax.set_ylabel("ν = V0/v_ref [1]")
+    ax.set_xlabel(axis_label(stability_map[columns]))
+    ax.set_ylabel(axis_label(stability_map[rows]))
     ax.set_title(title or f"{stability_map.attrs.get('model', '')} model")
     return ax
 
 
-def plot_fig5(maps: dict, path=None):
+def plot_fig5(maps: dict, path=None, driller_maps: dict | None = None):
     """Fig. 5: one label panel per model plus the stationary boundaries on one plane.
 
-    ``maps`` maps model names to Datasets; the original model's linear stability
-    boundary is drawn where its map carries ``linear_growth_rate``.
+    ``maps`` maps model names to Datasets; each model's linear stability boundary is
+    drawn where its map carries ``linear_growth_rate``. ``driller_maps`` (model names to
+    maps of the weight-on-bit × rpm plane) adds a second row of the same panels.
     """
-    from .linear_stability import stability_boundary
-    from .maps import stationary_boundary
-
+    rows = [maps] + ([driller_maps] if driller_maps else [])
+    columns = max(len(row) for row in rows) + 1
     fig, axes = plt.subplots(
-        1, len(maps) + 1, figsize=(5.2 * (len(maps) + 1), 4.4), constrained_layout=True
+        len(rows),
+        columns,
+        figsize=(5.2 * columns, 4.4 * len(rows)),
+        constrained_layout=True,
+        squeeze=False,
     )
-    styles = {"original": ("tab:blue", "-"), "improved": ("tab:red", "-")}
+    for ax_row, row in zip(axes, rows, strict=True):
+        _plane_row(ax_row, row)
+    if path is not None:
+        fig.savefig(Path(path).with_suffix(".png"), dpi=130, metadata={"Software": None})
+        fig.savefig(
+            Path(path).with_suffix(".pdf"), metadata={"CreationDate": None, "Producer": None}
+        )
+        plt.close(fig)
+    return fig
+
+
+def _plane_row(axes, maps: dict) -> None:
+    """Label panels of the maps of one plane, and their boundaries overlaid in the last."""
+    from .linear_stability import stability_boundary
+    from .maps import plane_dims, stationary_boundary
+
+    styles = {"original": "tab:blue", "improved": "tab:red"}
     overlay = axes[-1]
+    for ax in axes[len(maps) : -1]:
+        ax.set_visible(False)
     for ax, (model, stability_map) in zip(axes, maps.items(), strict=False):
         plot_map(stability_map, ax, title=f"{model} model")
-        colour, style = styles.get(model, ("k", "-"))
+        colour = styles.get(model, "k")
+        dims = plane_dims(stability_map)
         for k, curve in enumerate(stationary_boundary(stability_map)):
             overlay.plot(
                 curve[:, 0],
                 curve[:, 1],
                 color=colour,
-                ls=style,
                 label=f"{model}: stationary boundary" if k == 0 else None,
             )
         if "linear_growth_rate" in stability_map:
-            for k, curve in enumerate(stability_boundary(stability_map, "linear_growth_rate")):
+            linear = stability_boundary(stability_map, "linear_growth_rate", 0.0, dims)
+            for k, curve in enumerate(linear):
                 overlay.plot(
                     curve[:, 0],
                     curve[:, 1],
@@ -185,19 +217,13 @@ def plot_fig5(maps: dict, path=None):
                     label=f"{model}: linear stability boundary" if k == 0 else None,
                 )
     first = next(iter(maps.values()))
-    overlay.set_xlim(float(first.omega0.min()), float(first.omega0.max()))
-    overlay.set_ylim(float(first.nu.min()), float(first.nu.max()))
-    overlay.set_xlabel("ω0 = Ω0/ω_t [1]")
-    overlay.set_ylabel("ν = V0/v_ref [1]")
+    rows, columns = plane_dims(first)
+    overlay.set_xlim(float(first[columns].min()), float(first[columns].max()))
+    overlay.set_ylim(float(first[rows].min()), float(first[rows].max()))
+    overlay.set_xlabel(axis_label(first[columns]))
+    overlay.set_ylabel(axis_label(first[rows]))
     overlay.set_title("boundaries of the stationary regions")
     overlay.legend(fontsize=7, loc="upper right")
-    if path is not None:
-        fig.savefig(Path(path).with_suffix(".png"), dpi=130, metadata={"Software": None})
-        fig.savefig(
-            Path(path).with_suffix(".pdf"), metadata={"CreationDate": None, "Producer": None}
-        )
-        plt.close(fig)
-    return fig
 
 
 def plot_convergence(reports: list[dict], path=None):

@@ -45,6 +45,81 @@ def open_map(path: str | os.PathLike) -> xr.Dataset:
         return dataset.load()
 
 
+# settings that do not change a map's values: never a dim of ``open_maps``
+NOT_PHYSICS = ("output.", "parallel.", "check.", "hydra.")
+
+
+def flatten(tree, prefix="") -> dict:
+    """A nested mapping as one level of dotted keys: {"model.n_rows": 6}."""
+    if isinstance(tree, dict):
+        out = {}
+        for key, value in tree.items():
+            out.update(flatten(value, f"{prefix}{key}."))
+        return out
+    return {prefix[:-1]: tree}
+
+
+def map_settings(stability_map: xr.Dataset) -> dict:
+    """The configuration a map was computed with, flat: {"model.crushing_angle": 135.0}."""
+    import yaml
+
+    return flatten(yaml.safe_load(stability_map.attrs.get("config_yaml", "")) or {})
+
+
+def open_maps(paths) -> xr.Dataset:
+    """Open several maps as one Dataset, stacked along every setting in which they differ.
+
+    ``paths`` is a path, a glob (``"results/sweep/map_*.nc"``) or a list of either. Each
+    configuration key whose value differs between the maps (e.g. ``model.crushing_angle``
+    after ``drillsweep -m model.crushing_angle=120,135,150``) becomes a dim named by its
+    last part (``crushing_angle``; ``model.name`` becomes ``model``), with the unit and
+    long name of the sweep's axes (``axes.py``); the maps must cover the same grid.
+    """
+    import glob
+
+    from .axes import describe
+    from .validation import ParameterError
+
+    patterns = [paths] if isinstance(paths, str | os.PathLike) else list(paths)
+    files = sorted({f for p in patterns for f in (glob.glob(str(p)) or [str(p)])})
+    missing = [f for f in files if not Path(f).is_file()]
+    if not files or missing:
+        raise ParameterError("paths", missing or paths, "paths or globs of drillsweep maps")
+    maps = [open_map(f) for f in files]
+    settings = [map_settings(m) for m in maps]
+    keys = sorted(
+        key
+        for key in set().union(*settings)
+        if not key.startswith(NOT_PHYSICS) and len({repr(s.get(key)) for s in settings}) > 1
+    )
+    if len(maps) == 1:
+        return maps[0]
+    if not keys:
+        raise ParameterError("paths", files, "maps of sweeps that differ in some setting")
+    names = {key: "model" if key == "model.name" else key.rsplit(".", 1)[-1] for key in keys}
+    if len(set(names.values())) < len(names):  # the same field of two sections
+        names = {key: key.replace(".", "_") for key in keys}
+    stacked = [
+        stability_map.expand_dims({name: [setting.get(key)] for key, name in names.items()})
+        for stability_map, setting in zip(maps, settings, strict=True)
+    ]
+    try:
+        combined = xr.combine_by_coords(
+            stacked,
+            combine_attrs="drop_conflicts",
+            coords="different",
+            compat="no_conflicts",
+            join="exact",
+        )
+    except ValueError as error:
+        reason = " ".join(str(error).split())
+        raise ParameterError("paths", files, f"maps that stack ({reason})") from None
+    for key, name in names.items():
+        unit, long_name = describe(key)
+        combined[name].attrs.update(units=unit, long_name=long_name, config_key=key)
+    return combined
+
+
 # ---- tiles of a sweep ------------------------------------------------------------------
 
 TILE_ARRAYS = ("indices", "statuses", "metrics")  # labels are decided when a map is built

@@ -1,15 +1,18 @@
-"""The sweep scheduler: tiles of the ω0–ν plane on joblib workers, resumable.
+"""The sweep scheduler: tiles of a sweep's points on process workers, resumable.
 
-A sweep is validated whole before any simulation starts (``sweep_spec``). The grid's
-points are dealt into tiles round-robin (tile k holds points k, k + T, k + 2T, … of the
-flattened grid), so that every tile mixes cheap stable points, which stop early, with
-costly unstable ones, and both workers stay busy to the end. Each tile is one joblib
-task; its results are saved atomically in the run's directory as soon as it returns,
-and a rerun of the same configuration computes only the points no saved tile holds.
-The run directory is named by a fingerprint of everything that determines the results
-(drill string, bit-rock law, solver, grid, and the source of the numerics), so tiles of
-different configurations or kernel versions never mix. ``parallel.backend = dask``
-sends the same tasks through joblib's Dask backend.
+A sweep is validated whole before any simulation starts (``sweep_spec``). Its points
+are the plane of ``grid`` (ω0–ν, or the driller's weight on bit × rpm) for every
+combination of the values of its parameter axes (``axes``; ``axes.py``), each such slice
+with a physics of its own. The points of each slice are dealt into tiles round-robin
+(tile k holds points k, k + T, k + 2T, … of the flattened slice), so that every tile
+mixes cheap stable points, which stop early, with costly unstable ones, and both
+workers stay busy to the end. The tiles run where ``parallel`` says (``executors.py``:
+loky's process pools, or Dask through joblib); each is saved atomically in the run's
+directory as soon as it returns, and a rerun of the same configuration computes only
+the points no saved tile holds. The run directory is named by a fingerprint of
+everything that determines the results (drill string, bit-rock law, solver, grid and
+axes, and the source of the numerics), so tiles of different configurations or kernel
+versions never mix.
 """
 
 import contextlib
@@ -26,23 +29,23 @@ import threading
 import time
 import warnings
 from collections.abc import Callable
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from joblib import Parallel, delayed, parallel_config
 from omegaconf import DictConfig, OmegaConf
 
 from . import __version__
+from .axes import Axis, combinations, parameter_axes, plane_axes, plane_points
 from .checks import CHECK_MODES, UNDETERMINED, candidates, determination
 from .config import drillstring_from_config, section
+from .executors import WorkersDied, run_unordered
 from .laws import BitRockLaw, make_law
 from .outputs import LABEL_NAMES, N_METRICS
 from .parameters import DrillString
-from .plane import NU_MAX, OMEGA0_RANGE, to_dimensional
+from .plane import to_dimensional
 from .solver import Simulator, SolverOptions
-from .storage import UNKNOWN_HOST, load_tiles, save_tile
+from .storage import UNKNOWN_HOST, flatten, load_tiles, save_tile
 from .validation import ParameterError, check_choice, check_integer, check_real
 
 BACKENDS = ("loky", "dask")
@@ -117,11 +120,16 @@ class Physics:
 
 @dataclass(frozen=True)
 class SweepSpec:
-    """A validated sweep: the physics, the grid, where it runs and where it goes."""
+    """A validated sweep: the physics, its axes, where it runs and where it goes.
+
+    The map's dims are the parameter ``axes`` (outer) and the ``plane`` (rows, columns);
+    each combination of the parameter axes' values is a slice of the sweep with a physics
+    of its own (``slices``), the configured ``physics`` with those values set.
+    """
 
     physics: Physics
-    omega0: np.ndarray
-    nu: np.ndarray
+    plane: tuple[Axis, Axis]
+    axes: tuple[Axis, ...] = ()
     backend: str = "loky"
     n_jobs: int = 2
     tile_size: int = 32
@@ -132,27 +140,106 @@ class SweepSpec:
     config_yaml: str = ""
     check: str = "candidates"  # which labels are checked (checks.CHECK_MODES)
     kick_perturbation: float = 1e-6
+    # (solver option, factor) applied to every slice after its axes' values: the label
+    # check's reruns (dt/2, a perturbed kick), whatever the axes set
+    solver_factors: tuple = ()
 
     @property
-    def shape(self) -> tuple[int, int]:
-        return (self.nu.size, self.omega0.size)
+    def dims(self) -> tuple[str, ...]:
+        return tuple(axis.name for axis in (*self.axes, *self.plane))
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(axis.size for axis in (*self.axes, *self.plane))
+
+    @property
+    def plane_shape(self) -> tuple[int, int]:
+        return (self.plane[0].size, self.plane[1].size)
+
+    @property
+    def plane_size(self) -> int:
+        return self.plane[0].size * self.plane[1].size
 
     @property
     def n_points(self) -> int:
-        return self.nu.size * self.omega0.size
+        return math.prod(self.shape)
+
+    @property
+    def in_omega0_nu(self) -> bool:
+        return self.plane[1].name == "omega0"
+
+    @property
+    def omega0(self) -> np.ndarray:
+        """The ω0 axis (the ω0–ν plane only)."""
+        return self._plane_axis("omega0")
+
+    @property
+    def nu(self) -> np.ndarray:
+        """The ν axis (the ω0–ν plane only)."""
+        return self._plane_axis("nu")
+
+    def _plane_axis(self, name: str) -> np.ndarray:
+        if not self.in_omega0_nu:
+            raise AttributeError(f"a sweep of the {self.plane[1].name} plane has no {name} axis")
+        return self.plane[0 if name == "nu" else 1].values
+
+    @functools.cached_property
+    def slices(self) -> tuple[Physics, ...]:
+        """The physics of every slice, in C order over the parameter axes."""
+        return tuple(_with_values(self.physics, values, self.solver_factors)
+                     for values in combinations(self.axes))  # fmt: skip
+
+    @functools.cached_property
+    def _points(self) -> tuple[np.ndarray, np.ndarray]:
+        points = [plane_points(*self.plane, p.drillstring, p.law) for p in self.slices]
+        omega0, nu = zip(*points, strict=True)
+        return np.concatenate(omega0), np.concatenate(nu)
+
+    def slice_points(self, index: int) -> tuple[np.ndarray, np.ndarray]:
+        """(ω0, ν) of every point of slice ``index``, flat in C order over the plane."""
+        part = slice(index * self.plane_size, (index + 1) * self.plane_size)
+        return self._points[0][part], self._points[1][part]
+
+    def flat_points(self) -> tuple[np.ndarray, np.ndarray]:
+        """(ω0, ν) of every point of the sweep in C order over its dims."""
+        return self._points
 
     @functools.cached_property
     def fingerprint(self) -> str:
-        return self.physics.fingerprint(self.omega0, self.nu)
+        if not self.axes and self.in_omega0_nu:  # as before axes existed: tiles resume
+            return self.slices[0].fingerprint(self.omega0, self.nu)
+        payload = {
+            "plane": [[a.name, [float(x).hex() for x in a.values]] for a in self.plane],
+            "axes": [[a.key, [float(x).hex() for x in a.values]] for a in self.axes],
+            "slices": [
+                physics.fingerprint(*self.slice_points(k)) for k, physics in enumerate(self.slices)
+            ],
+        }
+        return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
 
     @property
     def run_dir(self) -> Path:
         return self.run_root / f"{self.physics.law.model}-{self.fingerprint[:12]}"
 
-    def flat_points(self) -> tuple[np.ndarray, np.ndarray]:
-        """(ω0, ν) of every grid point in C order over dims (nu, omega0)."""
-        nu, omega0 = np.meshgrid(self.nu, self.omega0, indexing="ij")
-        return omega0.ravel(), nu.ravel()
+
+def _with_values(physics: Physics, values: dict, solver_factors=()) -> Physics:
+    """``physics`` with the configuration keys of ``values`` set ({"model.n_rows": 7})."""
+    sections = {"drillstring": {}, "model": {}, "solver": {}}
+    for key, value in values.items():
+        section_name, name = key.split(".", 1)
+        sections[section_name][name] = value
+    drillstring, law, solver = physics.drillstring, physics.law, physics.solver
+    if sections["drillstring"]:
+        drillstring = DrillString.from_mapping(
+            {**dataclasses.asdict(drillstring), **sections["drillstring"]}
+        )
+    if sections["model"]:
+        law = make_law(law.name, **{**law.options(), **sections["model"]})
+    if sections["solver"]:
+        solver = SolverOptions(**{**dataclasses.asdict(solver), **sections["solver"]})
+    for name, factor in solver_factors:
+        solver = dataclasses.replace(solver, **{name: getattr(solver, name) * factor})
+    return Physics(drillstring, law, solver)
 
 
 # solver options that only some settings read: (option, read only where, predicate)
@@ -180,21 +267,6 @@ def _warn_of_ignored_settings(solver: SolverOptions) -> None:
             )
 
 
-def _grid_axis(name: str, low, high, count) -> np.ndarray:
-    count = check_integer(f"grid.n_{name}", count, lower=1, upper=100_000)
-    # the operating window of plane.py (ν > 0: a sweep simulates every point)
-    bounds = {"lower": OMEGA0_RANGE[0], "upper": OMEGA0_RANGE[1]}
-    if name == "nu":
-        bounds = {"lower": 0.0, "lower_open": True, "upper": NU_MAX}
-    low = check_real(f"grid.{name}_min", low, **bounds)
-    high = check_real(f"grid.{name}_max", high, **bounds)
-    if count > 1 and not high > low:
-        raise ParameterError(f"grid.{name}_max", high, f"> grid.{name}_min = {low}")
-    if count == 1 and high != low:
-        raise ParameterError(f"grid.{name}_max", high, f"= grid.{name}_min when n_{name} = 1")
-    return np.linspace(low, high, count)
-
-
 def sweep_spec(cfg: DictConfig) -> SweepSpec:
     """Validate a composed config whole and turn it into a ``SweepSpec``."""
     drillstring = drillstring_from_config(cfg.drillstring)
@@ -202,11 +274,10 @@ def sweep_spec(cfg: DictConfig) -> SweepSpec:
     law = make_law(model.pop("name"), **model)
     solver = SolverOptions(**section(cfg, "solver"))
     _warn_of_ignored_settings(solver)
-    grid = section(cfg, "grid")
-    omega0 = _grid_axis("omega0", grid["omega0_min"], grid["omega0_max"], grid["n_omega0"])
-    nu = _grid_axis("nu", grid["nu_min"], grid["nu_max"], grid["n_nu"])
-    # the shortest delay of the grid is at its highest rotation speed
-    solver.check_point(float(omega0.max()), float(nu.min()), drillstring)
+    plane = plane_axes(section(cfg, "grid"))
+    configured = {"drillstring": section(cfg, "drillstring"), "model": model}
+    configured["solver"] = section(cfg, "solver")
+    axes = parameter_axes(section(cfg, "axes"), configured, type(law))
     parallel = section(cfg, "parallel")
     check_choice("parallel.backend", parallel["backend"], BACKENDS)
     if parallel["backend"] == "loky":
@@ -219,7 +290,6 @@ def sweep_spec(cfg: DictConfig) -> SweepSpec:
     else:
         n_jobs = check_integer("parallel.n_jobs", parallel["n_jobs"], lower=1, upper=1024)
     tile_size = check_integer("parallel.tile_size", parallel["tile_size"], lower=1)
-    solver.check_memory(n_jobs if parallel["backend"] == "loky" else 1)
     output = section(cfg, "output")
     check_output_path("output.path", output["path"], bool(output.get("overwrite", False)))
     checking = section(cfg, "check")
@@ -231,14 +301,10 @@ def sweep_spec(cfg: DictConfig) -> SweepSpec:
         upper=1e-3,
         lower_open=True,
     )
-    if check_mode != "off":  # the recheck at dt/2 keeps twice the buffers: refused now
-        dataclasses.replace(solver, dt=solver.dt / 2).check_memory(
-            n_jobs if parallel["backend"] == "loky" else 1
-        )
-    return SweepSpec(
+    spec = SweepSpec(
         physics=Physics(drillstring, law, solver),
-        omega0=omega0,
-        nu=nu,
+        plane=plane,
+        axes=axes,
         backend=parallel["backend"],
         n_jobs=n_jobs,
         tile_size=tile_size,
@@ -250,6 +316,22 @@ def sweep_spec(cfg: DictConfig) -> SweepSpec:
         check=check_mode,
         kick_perturbation=perturbation,
     )
+    _check_slices(spec, n_jobs if parallel["backend"] == "loky" else 1)
+    return spec
+
+
+def _check_slices(spec: SweepSpec, workers: int) -> None:
+    """Every slice's physics and points valid, its buffers within memory, before any work."""
+    solvers = {}
+    for index, physics in enumerate(spec.slices):
+        omega0, nu = spec.slice_points(index)
+        # the shortest delay of the plane is at its highest rotation speed
+        physics.solver.check_point(float(omega0.max()), float(nu.min()), physics.drillstring)
+        solvers[physics.solver] = None
+    for solver in solvers:
+        solver.check_memory(workers)
+        if spec.check != "off":  # the recheck at dt/2 keeps twice the buffers
+            dataclasses.replace(solver, dt=solver.dt / 2).check_memory(workers)
 
 
 def check_output_path(field: str, path, overwrite: bool) -> Path:
@@ -298,6 +380,16 @@ def plan_tiles(todo: np.ndarray, tile_size: int, n_jobs: int = 1) -> list[np.nda
     return [todo[k::n_tiles] for k in range(n_tiles)]
 
 
+def plan_slice_tiles(todo: np.ndarray, plane_size: int, tile_size: int, n_jobs: int = 1):
+    """``plan_tiles`` for each slice of the sweep: no tile mixes two slices' physics."""
+    slice_of = todo // plane_size
+    return [
+        tile
+        for index in np.unique(slice_of)
+        for tile in plan_tiles(todo[slice_of == index], tile_size, n_jobs)
+    ]
+
+
 def compute_host() -> str:
     """The processor the kernel is compiled for in this process, and the compiler.
 
@@ -321,7 +413,8 @@ def compute_host() -> str:
 
 
 def run_tile(physics: Physics, omega0: np.ndarray, nu: np.ndarray, indices: np.ndarray):
-    """Simulate the points of one tile.
+    """Simulate the points (ω0, ν) of one tile, whose flat indices in the grid are
+    ``indices``.
 
     Returns (indices, statuses, metrics, seconds, host). Runs in a worker process. A
     numerical failure is a point's status, never an exception; the labels are decided
@@ -332,7 +425,7 @@ def run_tile(physics: Physics, omega0: np.ndarray, nu: np.ndarray, indices: np.n
     simulator = Simulator(physics.drillstring, physics.law, physics.solver)
     statuses = np.empty(indices.size, dtype=np.int8)
     metrics = np.empty((indices.size, N_METRICS))
-    for k, (w, v) in enumerate(zip(omega0[indices], nu[indices], strict=True)):
+    for k, (w, v) in enumerate(zip(omega0, nu, strict=True)):
         result = simulator.run(float(w), float(v))
         statuses[k], metrics[k] = result.status, result.metrics
     return indices, statuses, metrics, simulator.kernel_seconds, compute_host()
@@ -383,7 +476,7 @@ def _connect(address: str):
 
     try:
         return Client(address, timeout=f"{DASK_CONNECT_SECONDS}s")
-    except (OSError, TimeoutError, ValueError) as error:
+    except Exception as error:  # noqa: BLE001 - whatever answers there, it is no scheduler
         raise ParameterError(
             "parallel.address",
             address,
@@ -392,30 +485,38 @@ def _connect(address: str):
         ) from None
 
 
-def _backend_context(spec: SweepSpec):
-    if spec.backend == "dask":
-        import logging
+@contextlib.contextmanager
+def _client(spec: SweepSpec):
+    """The Dask client of a ``dask`` sweep (its scheduler, or a LocalCluster), else None."""
+    if spec.backend != "dask":
+        yield None
+        return
+    import logging
 
-        from dask.distributed import Client, LocalCluster
+    from dask.distributed import Client, LocalCluster
 
-        # distributed's INFO lines (workers starting and stopping) bury the summary
-        logging.getLogger("distributed").setLevel(logging.WARNING)
-        if spec.address:
-            client = _connect(spec.address)
-        else:
-            cluster = LocalCluster(
-                n_workers=spec.n_jobs, threads_per_worker=1, processes=True, dashboard_address=None
-            )
-            client = Client(cluster)
-        return client, parallel_config(backend="dask")
-    return None, parallel_config(backend="loky", n_jobs=spec.n_jobs)
+    # distributed's INFO lines (workers starting and stopping) bury the summary
+    logging.getLogger("distributed").setLevel(logging.WARNING)
+    if spec.address:
+        client = _connect(spec.address)
+    else:
+        cluster = LocalCluster(
+            n_workers=spec.n_jobs, threads_per_worker=1, processes=True, dashboard_address=None
+        )
+        client = Client(cluster)
+    try:
+        yield client
+    finally:
+        client.close()
+        if not spec.address:
+            cluster.close()
 
 
 class SweepError(RuntimeError):
     """A sweep could not go on (no space left, workers dying again and again, ...)."""
 
 
-MAX_ATTEMPTS = 3  # rounds of tiles after workers died, before giving up
+MAX_ATTEMPTS = 3  # runs of one tile whose workers die, before giving up
 
 
 def _check_writable(field: str, directory: Path) -> None:
@@ -428,15 +529,6 @@ def _check_writable(field: str, directory: Path) -> None:
         raise ParameterError(field, str(directory), f"a writable directory ({error})") from None
 
 
-def _flatten(tree, prefix="") -> dict:
-    if isinstance(tree, dict):
-        out = {}
-        for key, value in tree.items():
-            out.update(_flatten(value, f"{prefix}{key}."))
-        return out
-    return {prefix[:-1]: tree}
-
-
 def _previous_configurations(spec: SweepSpec) -> list[str]:
     """Messages on earlier run directories of this output that used other settings."""
     import yaml
@@ -444,14 +536,14 @@ def _previous_configurations(spec: SweepSpec) -> list[str]:
     ignored = ("parallel.", "output.", "hydra.", "check.")
     mine = {
         k: v
-        for k, v in _flatten(yaml.safe_load(spec.config_yaml) or {}).items()
+        for k, v in flatten(yaml.safe_load(spec.config_yaml) or {}).items()
         if not k.startswith(ignored)
     }
     messages = []
     for other in sorted(spec.run_root.glob(f"{spec.physics.law.model}-*/config.yaml")):
         if other.parent == spec.run_dir:
             continue
-        theirs = _flatten(yaml.safe_load(other.read_text()) or {})
+        theirs = flatten(yaml.safe_load(other.read_text()) or {})
         if theirs.get("output.path") != str(spec.output_path):
             continue
         theirs = {k: v for k, v in theirs.items() if not k.startswith(ignored)}
@@ -508,11 +600,10 @@ def execute(
 
     ``only`` (flat indices) restricts the work to those points (the others stay not
     done). ``on_tile(n_done)`` is called in the parent after each tile is saved, and
-    ``task`` replaces ``run_tile`` (both for tests that inject faults). A worker that dies
-    mid-tile loses only that tile: the unfinished points are dealt into new tiles and
-    run again, up to ``MAX_ATTEMPTS`` rounds.
+    ``task`` replaces ``run_tile`` (both for tests that inject faults). Each tile is saved
+    as it finishes; a worker that dies mid-tile loses only that tile, which runs again,
+    up to ``MAX_ATTEMPTS`` times (``executors.py``).
     """
-    from joblib.externals.loky.process_executor import TerminatedWorkerError
 
     start = time.perf_counter()
     _check_writable("output.run_dir", spec.run_dir)
@@ -532,7 +623,8 @@ def execute(
     computed_tiles = 0
     kernel_seconds = 0.0
     if not saved["done"][wanted].all():
-        prepare_kernel(spec.physics, announce=_announce if spec.progress else None)
+        for physics in dict.fromkeys(spec.slices):  # each kernel the slices need, once
+            prepare_kernel(physics, announce=_announce if spec.progress else None)
     from tqdm import tqdm
 
     bar = tqdm(
@@ -543,51 +635,49 @@ def execute(
         disable=not spec.progress,
         smoothing=0.1,
     )
+    todo = np.flatnonzero(~saved["done"] & wanted)
+    tiles = plan_slice_tiles(todo, spec.plane_size, spec.tile_size, spec.n_jobs)
+    calls = [
+        (task, (spec.slices[tile[0] // spec.plane_size], omega0[tile], nu[tile], tile))
+        for tile in tiles
+    ]
     try:
-        with terminate_as_interrupt():
-            for attempt in range(1, MAX_ATTEMPTS + 1):
-                todo = np.flatnonzero(~saved["done"] & wanted)
-                tiles = plan_tiles(todo, spec.tile_size, spec.n_jobs)
-                if not tiles:
-                    break
-                client, context = _backend_context(spec)
-                try:
-                    with context:
-                        jobs = Parallel(n_jobs=spec.n_jobs, return_as="generator_unordered")
-                        for result in jobs(
-                            delayed(task)(spec.physics, omega0, nu, tile) for tile in tiles
-                        ):
-                            if len(result) != 5:
-                                raise SweepError(
-                                    "a worker returned a tile in another format: it runs "
-                                    "another version of drillsweep than this process "
-                                    f"({__version__}); give every worker the same one"
-                                )
-                            indices, statuses, metrics, seconds, host = result
-                            _save(spec, indices, statuses, metrics, host)
-                            saved["hosts"][indices] = host
-                            saved["statuses"][indices] = statuses
-                            saved["metrics"][indices] = metrics
-                            saved["done"][indices] = True
-                            computed_tiles += 1
-                            kernel_seconds += seconds
-                            bar.update(indices.size)
-                            if on_tile is not None:
-                                on_tile(computed_tiles)
-                except (TerminatedWorkerError, BrokenProcessPool) as error:
-                    if attempt == MAX_ATTEMPTS:
-                        raise SweepError(
-                            f"workers died {MAX_ATTEMPTS} times ({error}); "
-                            f"{int(saved['done'].sum())} of {spec.n_points} points are saved "
-                            f"in {spec.run_dir}; run the same command again to resume"
-                        ) from error
-                    warnings.warn(
-                        f"a worker died ({type(error).__name__}); the unfinished tiles run again",
-                        stacklevel=2,
+        with (
+            terminate_as_interrupt(),
+            _client(spec) as client,
+            contextlib.closing(
+                run_unordered(
+                    calls,
+                    backend=spec.backend,
+                    n_jobs=spec.n_jobs,
+                    client=client,
+                    max_attempts=MAX_ATTEMPTS,
+                )
+            ) as results,
+        ):
+            for _, result in results:
+                if len(result) != 5:
+                    raise SweepError(
+                        "a worker returned a tile in another format: it runs "
+                        "another version of drillsweep than this process "
+                        f"({__version__}); give every worker the same one"
                     )
-                finally:
-                    if client is not None:
-                        client.close()
+                indices, statuses, metrics, seconds, host = result
+                _save(spec, indices, statuses, metrics, host)
+                saved["hosts"][indices] = host
+                saved["statuses"][indices] = statuses
+                saved["metrics"][indices] = metrics
+                saved["done"][indices] = True
+                computed_tiles += 1
+                kernel_seconds += seconds
+                bar.update(indices.size)
+                if on_tile is not None:
+                    on_tile(computed_tiles)
+    except WorkersDied as error:
+        raise SweepError(
+            f"{error}; {int(saved['done'].sum())} of {spec.n_points} points are saved "
+            f"in {spec.run_dir}; run the same command again to resume"
+        ) from error
     finally:
         bar.close()
     _warn_of_mixed_hosts(spec, saved)
@@ -665,16 +755,15 @@ def check_specs(spec: SweepSpec) -> tuple[SweepSpec, SweepSpec]:
     Each keeps its tiles in a folder of its own under the run directory's root, so that
     it resumes as any sweep and is never mixed with the first runs.
     """
-    solver = spec.physics.solver
-    half = dataclasses.replace(solver, dt=solver.dt / 2)
-    kicked = dataclasses.replace(solver, kick=solver.kick * (1.0 + spec.kick_perturbation))
+    half = ("dt", 0.5)
+    kicked = ("kick", 1.0 + spec.kick_perturbation)
     return tuple(
         dataclasses.replace(
             spec,
-            physics=dataclasses.replace(spec.physics, solver=options),
+            solver_factors=(*spec.solver_factors, factor),
             run_root=spec.run_root / folder,
         )
-        for options, folder in ((half, "check-half-step"), (kicked, "check-kick"))
+        for factor, folder in ((half, "check-half-step"), (kicked, "check-kick"))
     )
 
 
@@ -687,15 +776,20 @@ def check_labels(spec: SweepSpec, merged: dict) -> np.ndarray | None:
     labels = label_points(spec, merged)
     if spec.check == "all":
         checked = np.arange(spec.n_points)
-    else:
-        rotation_speed, _ = to_dimensional(*spec.flat_points(), spec.physics.drillstring)
-        checked = candidates(
-            labels,
-            merged["metrics"],
-            spec.shape,
-            rotation_speed,
-            spec.physics.solver.stationary_tolerance,
-        )
+    else:  # the rule looks at each slice's plane on its own
+        picked = []
+        for index, physics in enumerate(spec.slices):
+            part = slice(index * spec.plane_size, (index + 1) * spec.plane_size)
+            rotation_speed, _ = to_dimensional(*spec.slice_points(index), physics.drillstring)
+            rule = candidates(
+                labels[part],
+                merged["metrics"][part],
+                spec.plane_shape,
+                rotation_speed,
+                physics.solver.stationary_tolerance,
+            )
+            picked.append(rule + index * spec.plane_size)
+        checked = np.concatenate(picked)
     rechecks = []
     for recheck in check_specs(spec):
         saved, _ = execute(recheck, only=checked)

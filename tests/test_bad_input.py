@@ -64,7 +64,8 @@ def test_the_command_line_refuses_bad_input_in_one_line(tmp_path, overrides, fie
 @pytest.mark.parametrize(
     ("override", "named"),
     [
-        ("model=model_schema", "model/model_schema"),
+        ("model=model_schema", "model = 'model_schema' is invalid: allowed a preset: improved,"),
+        ("+experiment=fig6", "experiment = 'fig6' is invalid: allowed a preset: fig5,"),
         ("solver.dt=abc", "solver.dt"),
         ("grid.n_omega=3", "grid.n_omega"),
     ],
@@ -74,6 +75,7 @@ def test_a_key_or_value_hydra_cannot_compose_is_one_line_too(tmp_path, override,
     assert done.returncode == 2 and "Traceback" not in done.stderr
     lines = [line for line in done.stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and named in lines[0]
+    assert "_schema'" not in lines[0].split("allowed")[-1]  # the internal options are not presets
 
 
 def test_an_existing_file_that_is_not_a_map_is_never_overwritten(tmp_path):
@@ -109,6 +111,31 @@ def test_version_and_summary(tmp_path, serial_map):
     codes, counts = np.unique(stability_map.label.values, return_counts=True)
     for code, count in zip(codes, counts, strict=True):
         assert f"{names[code]:28s} {count:7d}" in summary.stdout
+
+
+def test_the_summary_of_a_file_that_is_no_map_is_one_line(tmp_path):
+    notes = tmp_path / "notes.nc"
+    notes.write_text("my notes")
+    done = subprocess.run(
+        [sys.executable, "-m", "drillsweep", "summary", str(notes)], capture_output=True, text=True
+    )
+    lines = [line for line in done.stderr.splitlines() if line.strip()]
+    assert done.returncode == 2 and len(lines) == 1 and "map = " in lines[0]
+
+
+def test_whatever_answers_at_a_dask_address_but_a_scheduler_is_refused(monkeypatch):
+    # seen on a host where a stranger listens there: distributed read a garbage frame
+    # length and raised a MemoryError ("Unable to allocate 3.07 EiB")
+    import dask.distributed
+
+    from drillsweep.sweep import _connect
+
+    def garbage(*args, **kwargs):
+        raise MemoryError("Unable to allocate 3.07 EiB")
+
+    monkeypatch.setattr(dask.distributed, "Client", garbage)
+    with pytest.raises(ParameterError, match="parallel.address.*MemoryError"):
+        _connect("tcp://192.0.2.1:8786")
 
 
 def test_plot_refuses_two_maps_of_one_model(tmp_path, serial_map):

@@ -69,6 +69,20 @@ def test_failure_is_data_and_the_summary_counts_it(tmp_path):
 SLOW_TILES = ("solver.dt=2.5e-5",)
 
 
+def _terminate_after_two_tiles(command, tmp_path) -> str:
+    """Run ``command``, SIGTERM it once two tiles are saved; its stderr (exit 130)."""
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while len(_tiles(tmp_path)) < 2 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    process.send_signal(signal.SIGTERM)
+    # communicate() returns only when every process holding the pipes has ended: a
+    # worker that outlived the interrupted sweep would make it time out
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130, stderr
+    return stderr
+
+
 def test_sigterm_keeps_finished_tiles_and_leaves_no_partial_file(tmp_path):
     command = [
         sys.executable,
@@ -82,15 +96,7 @@ def test_sigterm_keeps_finished_tiles_and_leaves_no_partial_file(tmp_path):
         f"output.path={tmp_path}/m.nc",
         f"output.run_dir={tmp_path}/runs",
     ]
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 120
-    while len(_tiles(tmp_path)) < 2 and time.monotonic() < deadline:
-        time.sleep(0.05)
-    process.send_signal(signal.SIGTERM)
-    # communicate() returns only when every process holding the pipes has ended: a
-    # worker that outlived the interrupted sweep would make it time out
-    _, stderr = process.communicate(timeout=60)
-    assert process.returncode == 130, stderr
+    stderr = _terminate_after_two_tiles(command, tmp_path)
     assert "resume" in stderr
     assert not (tmp_path / "m.nc").exists()
     leftovers = [p for p in tmp_path.rglob("*") if p.name.endswith(".tmp")]
@@ -160,6 +166,65 @@ def test_a_worker_killed_mid_tile_has_its_tile_retried(tmp_path, reference):
     assert sorted(indices.tolist()) == list(range(spec.n_points))
     labels = build_map(spec, merged).label.values
     np.testing.assert_array_equal(labels, reference.label.values)
+
+
+class CountingTask:
+    """``run_tile`` that notes every computation of a tile (its first index) in a log, and
+    kills its worker in the middle of the first computation of tile ``victim``."""
+
+    def __init__(self, log: Path, victim: int):
+        self.log, self.victim = log, victim
+
+    def __call__(self, physics, omega0, nu, indices):
+        first = int(indices[0])
+        with open(self.log, "a") as log:  # one short line per write: whole lines
+            log.write(f"{first}\n")
+        if first == self.victim and self.log.read_text().split().count(str(first)) == 1:
+            time.sleep(0.5)  # the other worker is busy with a tile of its own meanwhile
+            os.kill(os.getpid(), signal.SIGKILL)
+        return run_tile(physics, omega0, nu, indices)
+
+
+def test_a_killed_worker_costs_its_own_tile_only(tmp_path, reference):
+    spec = sweep_spec(_cfg(tmp_path, *SLOW_TILES, "parallel.n_jobs=2", "parallel.tile_size=2"))
+    tiles = plan_tiles(np.arange(spec.n_points), spec.tile_size, spec.n_jobs)
+    victim = int(tiles[len(tiles) // 2][0])
+    log = tmp_path / "computations.log"
+    with pytest.warns(UserWarning, match="worker died"):
+        merged, summary = execute(spec, task=CountingTask(log, victim))
+    computed = [int(x) for x in log.read_text().split()]
+    counts = {int(tile[0]): computed.count(int(tile[0])) for tile in tiles}
+    assert counts[victim] == 2
+    assert all(count == 1 for first, count in counts.items() if first != victim), counts
+    assert merged["done"].all() and summary.computed_tiles == len(tiles)
+
+
+def test_a_sweep_with_a_third_axis_resumes_after_sigterm_to_the_uninterrupted_map(tmp_path):
+    axis = "+axes.model.crushing_angle=[120.0,150.0]"
+    command = [sys.executable, "-m", "drillsweep", *FAST, *SLOW_TILES, axis, "model=improved",
+               "parallel.n_jobs=2", "parallel.tile_size=4", f"output.path={tmp_path}/m.nc",
+               f"output.run_dir={tmp_path}/runs"]  # fmt: skip
+    _terminate_after_two_tiles(command, tmp_path)
+    kept = _tiles(tmp_path)
+    assert 2 <= len(kept) < 2 * len(plan_tiles(np.arange(30), tile_size=4, n_jobs=2))
+    resumed = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    assert f"{sum(np.load(p)['indices'].size for p in kept)} reused" in resumed.stdout
+    whole = [c.replace(str(tmp_path), str(tmp_path / "whole")) for c in command]
+    assert subprocess.run(whole, capture_output=True, text=True, timeout=300).returncode == 0
+    with xr.open_dataset(tmp_path / "m.nc") as a, xr.open_dataset(tmp_path / "whole/m.nc") as b:
+        assert a.label.dims == ("crushing_angle", "nu", "omega0")
+        xr.testing.assert_equal(a.drop_attrs(), b.drop_attrs())
+
+
+def test_a_three_dimensional_sweep_gives_the_same_map_on_dask_and_on_loky(tmp_path):
+    axis = "+axes.drillstring.axial_damping_ratio=[0.05,0.1]"
+    maps = {
+        backend: run(_cfg(tmp_path / backend, axis, f"parallel={backend}", "parallel.n_jobs=2"))[0]
+        for backend in ("local", "dask")
+    }
+    assert maps["dask"].label.dims == ("axial_damping_ratio", "nu", "omega0")
+    xr.testing.assert_equal(maps["local"].drop_attrs(), maps["dask"].drop_attrs())
 
 
 @pytest.mark.parametrize("damage", ["truncate", "flip", "garbage"])

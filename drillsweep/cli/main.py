@@ -34,7 +34,8 @@ def _summary(argv) -> None:
         try:
             stability_map = open_map(path)
         except (OSError, ValueError) as error:
-            raise ParameterError("map", path, f"a readable NetCDF map ({error})") from None
+            reason = " ".join(str(error).split())  # one line, whatever the reader said
+            raise ParameterError("map", path, f"a readable NetCDF map ({reason})") from None
         print(f"{path}:")
         print(summarize(stability_map))
 
@@ -107,12 +108,33 @@ def _check_composition(argv) -> None:
     try:
         compose_config(*argv)
     except HydraException as error:
+        unknown = _unknown_preset(str(error))
+        if unknown is not None:
+            print(f"drillsweep: invalid configuration: {unknown}", file=sys.stderr)
+            sys.exit(2)
         message = str(error).split("Config search path")[0]
         if error.__cause__ is not None:  # the reason, e.g. the value's type
             message += f": {str(error.__cause__).splitlines()[0]}"
         message = " ".join(message.split())
         print(f"drillsweep: invalid configuration: {message}", file=sys.stderr)
         sys.exit(2)
+
+
+def _unknown_preset(message: str) -> str | None:
+    """Hydra's "Could not find 'GROUP/OPTION'" as the one line every bad input gets,
+    naming the presets of the group (not the internal ``*_schema`` options)."""
+    import re
+
+    from ..config import CONFIG_DIR
+
+    found = re.search(r"Could not find '([\w+]+)/([^']*)'", message)
+    if found is None:
+        return None
+    group, option = found.groups()
+    presets = sorted(f.stem for f in (CONFIG_DIR / group.lstrip("+")).glob("*.yaml"))
+    if not presets:
+        return None
+    return str(ParameterError(group, option, f"a preset: {', '.join(presets)}"))
 
 
 if __name__ == "__main__":

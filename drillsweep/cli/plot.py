@@ -1,4 +1,5 @@
-"""``drillsweep plot OUT MAP.nc [MAP.nc ...]``: Fig. 5 from saved maps, one per model."""
+"""``drillsweep plot OUT MAP.nc [MAP.nc ...]``: Fig. 5 from saved maps, one per model
+and plane; maps of the driller's plane (``grid=wob_rpm``) make a second row."""
 
 import argparse
 from pathlib import Path
@@ -14,20 +15,30 @@ def main(argv=None) -> None:
     parser.add_argument("output", help="figure path (a .png and a .pdf are written)")
     parser.add_argument("maps", nargs="+", help="NetCDF maps written by drillsweep")
     args = parser.parse_args(argv)
-    maps, sources = {}, {}
+    planes = {"omega0_nu": {}, "wob_rpm": {}}
+    sources = {}
     for path in args.maps:
         try:
             stability_map = open_map(path)
         except (OSError, ValueError) as error:
-            raise ParameterError("map", path, f"a readable NetCDF map ({error})") from None
+            reason = " ".join(str(error).split())
+            raise ParameterError("map", path, f"a readable NetCDF map ({reason})") from None
         model = stability_map.attrs.get("model", Path(path).stem)
-        if model in maps:
+        plane = stability_map.attrs.get("plane", "omega0_nu")
+        if stability_map["label"].ndim != 2:
+            raise ParameterError("map", path, "a map of one plane (this one has more dims)")
+        if (plane, model) in sources:
             raise ParameterError(
-                "map", path, f"one map per model ({sources[model]} is the {model} map already)"
+                "map",
+                path,
+                f"one map per model and plane ({sources[plane, model]} is the {model} "
+                f"map of the {plane} plane already)",
             )
-        maps[model], sources[model] = stability_map, path
+        planes[plane][model], sources[plane, model] = stability_map, path
+    if not planes["omega0_nu"]:
+        raise ParameterError("maps", args.maps, "at least one map of the ω0–ν plane")
     Path(args.output).parent.mkdir(parents=True, exist_ok=True)
-    plot_fig5(maps, args.output)
+    plot_fig5(planes["omega0_nu"], args.output, planes["wob_rpm"] or None)
     print(f"figure written to {Path(args.output).with_suffix('.png')} and .pdf")
 
 

@@ -81,6 +81,54 @@ def main(cfg: DictConfig) -> None:
         )
 
 
+# maps written by the jobs of this process's multirun: no job overwrites another's
+_WRITTEN: set[Path] = set()
+
+
+def _swept_keys(argv) -> list[str]:
+    """The keys a multirun sweeps (``key=a,b`` or a sweep function), ``model`` aside."""
+    keys = []
+    for arg in argv:
+        key, _, value = arg.partition("=")
+        key = key.lstrip("+~")
+        if not value or key in ("model", "hydra") or key.startswith("hydra."):
+            continue
+        if "," in value.replace("[", "(").split("(")[0] or value.startswith(
+            ("range(", "choice(", "glob(")
+        ):
+            keys.append(key)
+    return keys
+
+
+def _job_output_path(cfg: DictConfig) -> None:
+    """In a multirun, name each job's map by the values of the keys swept besides the
+    model (``map_improved-crushing_angle-120.nc``), unless ``output.path`` is given;
+    refuse a job whose map another job of the run wrote."""
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+    from omegaconf import OmegaConf, open_dict
+
+    if HydraConfig.get().mode != RunMode.MULTIRUN:
+        return
+    argv = sys.argv[1:]
+    given = any(a.partition("=")[0].lstrip("+~") == "output.path" for a in argv)
+    swept = _swept_keys(argv)
+    path = Path(cfg.output.path)
+    if swept and not given:
+        parts = [f"{k.rsplit('.', 1)[-1]}-{OmegaConf.select(cfg, k)}" for k in swept]
+        with open_dict(cfg):
+            cfg.output.path = str(path.with_name(f"{path.stem}-{'-'.join(parts)}{path.suffix}"))
+    target = Path(cfg.output.path).resolve()
+    if target in _WRITTEN:
+        raise ParameterError(
+            "output.path",
+            cfg.output.path,
+            "a map of its own for each job of a multirun (another job of this run wrote "
+            "it; interpolate the swept keys, e.g. output.path=map_${model.crushing_angle}.nc)",
+        )
+    _WRITTEN.add(target)
+
+
 def _sweep(cfg: DictConfig) -> None:
     from ..sweep import SweepError, run, sweep_spec
 
@@ -88,6 +136,7 @@ def _sweep(cfg: DictConfig) -> None:
     handler = None
     try:
         _refuse_schemas()
+        _job_output_path(cfg)
         spec = sweep_spec(cfg)  # everything validated before a log or a tile is written
         handler = _log_beside(spec.output_path)
         log.info("sweep started: %s", " ".join(sys.argv[1:]) or "(defaults)")

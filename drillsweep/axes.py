@@ -1,0 +1,235 @@
+"""The axes of a sweep: the plane it maps and the parameters it varies along.
+
+A map's last two dims are a plane of operating points, its rows and its columns:
+
+- ``grid.plane = omega0_nu`` (the default): the dimensionless plane of reference [15],
+  rows ν and columns ω0 (``grid.nu_*``, ``grid.omega0_*``);
+- ``grid.plane = wob_rpm``: the driller's plane, rows the weight on bit W0 [kN] and
+  columns the rotary speed [rpm] (``grid.weight_on_bit_*``, ``grid.rotary_speed_*``).
+  Each point is turned into (Ω0, V0) by the bit-rock law's stationary relation (eq. 10
+  inverted, ``BitRockLaw.feed_from_weight_on_bit``): the feed that drills at that
+  weight in stationary drilling.
+
+Before them come parameter axes, one per numeric key of ``drillstring``, ``model`` or
+``solver`` given under ``axes``: ``+axes.model.crushing_angle=[120,135,150]`` on the
+command line (``+``: the key is new to the configuration). The map then holds one plane
+per combination of their values, the axes in the order they are given.
+
+This module is the one table of what each axis is: its name in the map, its unit and
+its long name.
+"""
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from .parameters import DrillString
+from .validation import ParameterError, check_choice, check_integer, check_real
+
+PLANES = ("omega0_nu", "wob_rpm")
+PARAMETER_SECTIONS = ("drillstring", "model", "solver")
+MAX_AXIS_VALUES = 10_000
+RPM = 2.0 * math.pi / 60.0  # rad/s per rpm
+KN = 1e3  # N per kN
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One dim of a map: its name, its values and what they measure."""
+
+    name: str
+    values: np.ndarray
+    units: str
+    long_name: str
+    key: str = ""  # the configuration key it sets, "section.field"; "" for the plane's
+
+    @property
+    def size(self) -> int:
+        return int(self.values.size)
+
+    def coordinate(self) -> tuple:
+        """The axis as an xarray coordinate ``(dim, values, attrs)``."""
+        attrs = {"units": self.units, "long_name": self.long_name}
+        if self.key:
+            attrs["config_key"] = self.key
+        return (self.name, self.values, attrs)
+
+
+# the plane's axes: (name, unit, long name)
+PLANE_AXES = {
+    "omega0_nu": (("nu", "1", "ν = V0/v_ref"), ("omega0", "1", "ω0 = Ω0/ω_t")),
+    "wob_rpm": (
+        ("weight_on_bit", "kN", "weight on bit W0 of stationary drilling"),
+        ("rotary_speed", "rpm", "top-drive rotary speed Ω0"),
+    ),
+}
+
+# units and long names of the law's and the solver's numeric options (the drill
+# string's are in DrillString's field metadata); a law defined elsewhere may declare
+# its own in a class attribute ``option_units = {name: (unit, long name)}``
+OPTION_UNITS = {
+    "model.n_rows": ("1", "number of cutter rows K"),
+    "model.crushing_angle": ("deg", "rock crushing angle ψ"),
+    "model.sawtooth_peak": ("1", "peak of the sawtooth S of eq. 17"),
+    "solver.dt": ("s", "time step"),
+    "solver.duration": ("s", "length of a run"),
+    "solver.window": ("s", "evaluation window at the end of a run"),
+    "solver.kick": ("1", "initial rotation speed Φ̇(0+)/Ω0"),
+    "solver.axial_kick": ("1", "initial axial velocity U̇(0+)/V0"),
+    "solver.stationary_tolerance": ("1", "relative deviation below which a run is stationary"),
+    "solver.bounce_tolerance": ("1", "clearance, relative to d0, that makes a bounce count"),
+    "solver.early_stop_tolerance": ("1", "relative deviation that counts as died out"),
+    "solver.check_interval": ("s", "interval of the early-stop test"),
+    "solver.min_steps_per_delay": ("1", "steps per delay t_n0 at least"),
+    "solver.surface_nodes_per_step": ("1", "bottom-hole surface nodes per step's turn"),
+    "solver.iteration_tolerance": ("1", "relative velocity tolerance of the implicit step"),
+    "solver.max_iterations": ("1", "iterations of the implicit step at most"),
+}
+
+
+def plane_axes(grid: Mapping) -> tuple[Axis, Axis]:
+    """The (rows, columns) axes of the ``grid`` section, validated."""
+    from .plane import NU_MAX, OMEGA0_RANGE
+
+    plane = check_choice("grid.plane", grid["plane"], PLANES)
+    if plane == "omega0_nu":
+        bounds = {
+            "nu": {"lower": 0.0, "lower_open": True, "upper": NU_MAX},
+            "omega0": {"lower": OMEGA0_RANGE[0], "upper": OMEGA0_RANGE[1]},
+        }
+    else:  # above the wear flats' weight (checked against the drill string later)
+        bounds = {
+            "weight_on_bit": {"lower": 0.0, "lower_open": True, "upper": 1e5},
+            "rotary_speed": {"lower": 0.0, "lower_open": True, "upper": 1e4},
+        }
+    return tuple(
+        Axis(name, _linspace(grid, name, bounds[name], unit), unit, long_name)
+        for name, unit, long_name in PLANE_AXES[plane]
+    )
+
+
+def _linspace(grid: Mapping, name: str, bounds: dict, unit: str) -> np.ndarray:
+    unit = "" if unit == "1" else unit
+    count = check_integer(f"grid.n_{name}", grid[f"n_{name}"], lower=1, upper=100_000)
+    low = check_real(f"grid.{name}_min", grid[f"{name}_min"], unit=unit, **bounds)
+    high = check_real(f"grid.{name}_max", grid[f"{name}_max"], unit=unit, **bounds)
+    if count > 1 and not high > low:
+        raise ParameterError(f"grid.{name}_max", high, f"> grid.{name}_min = {low}", unit)
+    if count == 1 and high != low:
+        raise ParameterError(f"grid.{name}_max", high, f"= grid.{name}_min when n_{name} = 1", unit)
+    return np.linspace(low, high, count)
+
+
+def parameter_axes(axes: Mapping, configured: Mapping[str, Mapping], law_class) -> tuple:
+    """The parameter axes of the ``axes`` section, validated against the configuration.
+
+    ``axes`` maps a section to {field: [values]}; ``configured`` maps each section to its
+    configured values (which say which fields exist and which are numeric).
+    """
+    out = []
+    for section, fields in (axes or {}).items():
+        check_choice("axes", section, PARAMETER_SECTIONS)
+        if not isinstance(fields, Mapping) or not fields:
+            raise ParameterError(
+                f"axes.{section}", fields, f"a mapping of {section} keys to lists of values"
+            )
+        for name, values in fields.items():
+            key = f"{section}.{name}"
+            current = configured[section].get(name, None)
+            numeric = isinstance(current, int | float) and not isinstance(current, bool)
+            if name not in configured[section] or not numeric:
+                allowed = sorted(
+                    k
+                    for k, v in configured[section].items()
+                    if isinstance(v, int | float) and not isinstance(v, bool)
+                )
+                raise ParameterError(
+                    f"axes.{key}", values, f"a numeric key of {section}: {allowed}"
+                )
+            unit, long_name = _units(section, name, law_class)
+            out.append(
+                Axis(name, _values(f"axes.{key}", values, current, unit), unit, long_name, key)
+            )
+    names = [axis.name for axis in out]
+    for name in names:
+        if names.count(name) > 1:
+            raise ParameterError("axes", name, "each field an axis once")
+    return tuple(out)
+
+
+def describe(key: str, law_class=None) -> tuple[str, str]:
+    """(unit, long name) of a configuration key ``section.field``."""
+    section, _, name = key.partition(".")
+    if section == "model" and name == "name":
+        return ("", "bit-rock law")
+    if section == "drillstring" and name not in {f.name for f in dataclasses.fields(DrillString)}:
+        return ("1", key)
+    return _units(section, name, law_class)
+
+
+def _units(section: str, name: str, law_class) -> tuple[str, str]:
+    if section == "drillstring":
+        spec = {f.name: f for f in dataclasses.fields(DrillString)}[name]
+        return spec.metadata.get("unit", "1"), spec.metadata.get("doc", name)
+    if section == "model" and name in getattr(law_class, "option_units", {}):
+        return law_class.option_units[name]
+    return OPTION_UNITS.get(f"{section}.{name}", ("1", f"{section}.{name}"))
+
+
+def _values(field: str, values, current, unit: str) -> np.ndarray:
+    allowed = f"a list of 1 to {MAX_AXIS_VALUES} distinct numbers"
+    if isinstance(values, str | bytes) or not hasattr(values, "__len__"):
+        raise ParameterError(field, values, allowed, unit)
+    if not 1 <= len(values) <= MAX_AXIS_VALUES:
+        raise ParameterError(field, list(values), allowed, unit)
+    integer = isinstance(current, int)
+    checked = []
+    for value in values:
+        if integer:
+            checked.append(check_integer(field, value, lower=-(2**62), upper=2**62))
+        else:
+            checked.append(check_real(field, value, unit=unit))
+    if len(set(checked)) != len(checked):
+        raise ParameterError(field, list(values), allowed, unit)
+    return np.asarray(checked, dtype=np.int64 if integer else np.float64)
+
+
+def combinations(axes: tuple[Axis, ...]) -> list[dict]:
+    """Every combination of the parameter axes' values, in C order: [{key: value}]."""
+    if not axes:
+        return [{}]
+    grids = np.meshgrid(*(np.arange(a.size) for a in axes), indexing="ij")
+    return [
+        {a.key: a.values[int(g.flat[k])].item() for a, g in zip(axes, grids, strict=True)}
+        for k in range(grids[0].size)
+    ]
+
+
+def plane_points(rows: Axis, columns: Axis, drillstring: DrillString, law) -> tuple:
+    """(ω0, ν) of every point of the plane, flat in C order over (rows, columns)."""
+    from .plane import check_plane_point, to_dimensionless
+
+    row_values, column_values = np.meshgrid(rows.values, columns.values, indexing="ij")
+    if columns.name == "omega0":
+        return check_plane_point(column_values.ravel(), row_values.ravel())
+    weight = row_values.ravel() * KN
+    rotation_speed = column_values.ravel() * RPM
+    if weight.min() <= drillstring.friction_weight:
+        raise ParameterError(
+            "grid.weight_on_bit_min",
+            float(rows.values.min()),
+            f"> the wear flats' weight W_f = {drillstring.friction_weight / KN:.4g} kN "
+            "(below it the bit does not drill)",
+            "kN",
+        )
+    feed = np.array(
+        [
+            law.feed_from_weight_on_bit(drillstring, float(w), float(s))
+            for w, s in zip(weight, rotation_speed, strict=True)
+        ]
+    )
+    omega0, nu = to_dimensionless(rotation_speed, feed, drillstring)
+    return check_plane_point(np.atleast_1d(omega0), np.atleast_1d(nu))

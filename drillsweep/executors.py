@@ -1,0 +1,132 @@
+"""Where a sweep's tiles run: loky's process pools or Dask, behind one small interface.
+
+``run_unordered(calls, ...)`` takes the tiles' calls and yields each result as soon as
+its tile finishes, so that the scheduler saves it at once. A worker that dies costs its
+own tile only:
+
+- ``loky``: each worker is a one-process pool of its own (loky's ``ProcessPoolExecutor``),
+  so that the death of one breaks no other; its tile is handed out again to a fresh
+  worker, up to ``max_attempts`` times. The workers stay up between sweeps of one
+  process (the label check's reruns reuse them, kernels loaded) until
+  ``shutdown_workers()`` or exit.
+- ``dask``: the tiles go through joblib's Dask backend to the client's cluster; its
+  scheduler reruns the tile of a worker that died on another worker
+  (``distributed.scheduler.allowed-failures`` times), the other workers' tiles carry on.
+"""
+
+import atexit
+import warnings
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, wait
+
+from joblib.externals.loky import ProcessPoolExecutor
+from joblib.externals.loky.process_executor import BrokenProcessPool
+
+
+class WorkersDied(RuntimeError):
+    """The workers of one tile died ``max_attempts`` times."""
+
+
+_WORKERS: list = []  # the loky workers of this process, one-process pools
+
+
+def _worker(slot: int) -> ProcessPoolExecutor:
+    while len(_WORKERS) <= slot:
+        _WORKERS.append(None)
+    if _WORKERS[slot] is None:
+        _WORKERS[slot] = ProcessPoolExecutor(max_workers=1)
+    return _WORKERS[slot]
+
+
+def _retire(slot: int) -> None:
+    executor, _WORKERS[slot] = _WORKERS[slot], None
+    if executor is not None:
+        executor.shutdown(wait=False, kill_workers=True)
+
+
+def shutdown_workers() -> None:
+    """Stop this process's loky workers (they start again when needed)."""
+    for slot in range(len(_WORKERS)):
+        _retire(slot)
+
+
+atexit.register(shutdown_workers)
+
+
+def run_unordered(
+    calls: Sequence[tuple[Callable, tuple]],
+    *,
+    backend: str = "loky",
+    n_jobs: int = 2,
+    client=None,
+    max_attempts: int = 3,
+) -> Iterator[tuple[int, object]]:
+    """Yield ``(k, calls[k][0](*calls[k][1]))`` for every call, in the order they finish.
+
+    ``client`` is the Dask client for ``backend = "dask"``. Raises ``WorkersDied`` when
+    one call's workers died ``max_attempts`` times.
+    """
+    if backend == "dask":
+        yield from _dask(calls, client)
+    else:
+        yield from _loky(calls, n_jobs, max_attempts)
+
+
+def _loky(calls, n_jobs: int, max_attempts: int):
+    pending = list(range(len(calls)))[::-1]  # popped from the end: in order
+    attempts = [0] * len(calls)
+    running = {}  # future -> (worker slot, call)
+    finished = False
+
+    def start(slot: int) -> None:
+        if pending:
+            k = pending.pop()
+            attempts[k] += 1
+            function, arguments = calls[k]
+            running[_worker(slot).submit(function, *arguments)] = (slot, k)
+
+    try:
+        for slot in range(min(n_jobs, len(calls))):
+            start(slot)
+        while running:
+            done, _ = wait(running, return_when=FIRST_COMPLETED)
+            for future in done:
+                slot, k = running.pop(future)
+                try:
+                    result = future.result()
+                except BrokenProcessPool as error:  # this worker died, no other
+                    _retire(slot)
+                    if attempts[k] >= max_attempts:
+                        raise WorkersDied(
+                            f"the workers of one tile died {attempts[k]} times ({error})"
+                        ) from error
+                    warnings.warn(
+                        f"a worker died ({type(error).__name__}); its tile runs again",
+                        stacklevel=4,
+                    )
+                    pending.append(k)
+                else:
+                    yield k, result
+                start(slot)
+        finished = True
+    finally:
+        if not finished:  # interrupted, or an error: no worker outlives the sweep's end
+            shutdown_workers()
+
+
+def _dask(calls, client):
+    """Through joblib's Dask backend, as the tiles finish."""
+    from distributed.scheduler import KilledWorker
+    from joblib import Parallel, delayed, parallel_config
+
+    with parallel_config(backend="dask"):
+        jobs = Parallel(return_as="generator_unordered")
+        try:
+            yield from jobs(delayed(_keyed)(k, *call) for k, call in enumerate(calls))
+        except KilledWorker as error:
+            message = f"the workers of one tile died again and again ({error})"
+            raise WorkersDied(message) from error
+
+
+def _keyed(k: int, function: Callable, arguments: tuple):
+    return k, function(*arguments)
