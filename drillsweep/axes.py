@@ -180,7 +180,7 @@ def _units(section: str, name: str, law_class) -> tuple[str, str]:
 
 
 def _values(field: str, values, current, unit: str) -> np.ndarray:
-    allowed = f"a list of 1 to {MAX_AXIS_VALUES} distinct numbers"
+    allowed = f"a list of 1 to {MAX_AXIS_VALUES} increasing numbers"
     if isinstance(values, str | bytes) or not hasattr(values, "__len__"):
         raise ParameterError(field, values, allowed, unit)
     if not 1 <= len(values) <= MAX_AXIS_VALUES:
@@ -192,7 +192,9 @@ def _values(field: str, values, current, unit: str) -> np.ndarray:
             checked.append(check_integer(field, value, lower=-(2**62), upper=2**62))
         else:
             checked.append(check_real(field, value, unit=unit))
-    if len(set(checked)) != len(checked):
+    if any(
+        b <= a for a, b in zip(checked[:-1], checked[1:], strict=True)
+    ):  # the map's coordinate is sorted
         raise ParameterError(field, list(values), allowed, unit)
     return np.asarray(checked, dtype=np.int64 if integer else np.float64)
 
@@ -208,8 +210,9 @@ def combinations(axes: tuple[Axis, ...]) -> list[dict]:
     ]
 
 
-def plane_points(rows: Axis, columns: Axis, drillstring: DrillString, law) -> tuple:
-    """(ω0, ν) of every point of the plane, flat in C order over (rows, columns)."""
+def plane_points(rows: Axis, columns: Axis, drillstring: DrillString, law, where="") -> tuple:
+    """(ω0, ν) of every point of the plane, flat in C order over (rows, columns);
+    ``where`` names the slice in an error (its axes' values)."""
     from .plane import check_plane_point, to_dimensionless
 
     row_values, column_values = np.meshgrid(rows.values, columns.values, indexing="ij")
@@ -222,14 +225,21 @@ def plane_points(rows: Axis, columns: Axis, drillstring: DrillString, law) -> tu
             "grid.weight_on_bit_min",
             float(rows.values.min()),
             f"> the wear flats' weight W_f = {drillstring.friction_weight / KN:.4g} kN "
-            "(below it the bit does not drill)",
+            f"(below it the bit does not drill){where}",
             "kN",
         )
-    feed = np.array(
-        [
-            law.feed_from_weight_on_bit(drillstring, float(w), float(s))
-            for w, s in zip(weight, rotation_speed, strict=True)
-        ]
-    )
+    try:
+        feed = np.array(
+            [
+                law.feed_from_weight_on_bit(drillstring, float(w), float(s))
+                for w, s in zip(weight, rotation_speed, strict=True)
+            ]
+        )
+    except NotImplementedError:
+        raise ParameterError(
+            "grid.plane",
+            "wob_rpm",
+            f"omega0_nu for the law {law.name!r}, which has no inverse of eq. 10",
+        ) from None
     omega0, nu = to_dimensionless(rotation_speed, feed, drillstring)
     return check_plane_point(np.atleast_1d(omega0), np.atleast_1d(nu))

@@ -33,6 +33,9 @@ _WORKERS: list = []  # the loky workers of this process, one-process pools
 def _worker(slot: int) -> ProcessPoolExecutor:
     while len(_WORKERS) <= slot:
         _WORKERS.append(None)
+    executor = _WORKERS[slot]
+    if executor is not None and executor._flags.broken is not None:  # died while idle
+        _retire(slot)
     if _WORKERS[slot] is None:
         _WORKERS[slot] = ProcessPoolExecutor(max_workers=1)
     return _WORKERS[slot]
@@ -83,14 +86,21 @@ def _loky(calls, n_jobs: int, max_attempts: int):
             k = pending.pop()
             attempts[k] += 1
             function, arguments = calls[k]
-            running[_worker(slot).submit(function, *arguments)] = (slot, k)
+            try:
+                future = _worker(slot).submit(function, *arguments)
+            except BrokenProcessPool:  # the worker died between its check and now
+                _retire(slot)
+                future = _worker(slot).submit(function, *arguments)
+            running[future] = (slot, k)
 
     try:
         for slot in range(min(n_jobs, len(calls))):
             start(slot)
         while running:
             done, _ = wait(running, return_when=FIRST_COMPLETED)
-            for future in done:
+            # the finished tiles first: a tile whose workers died for good is raised
+            # only after the others that came back with it are handed on
+            for future in sorted(done, key=lambda f: f.exception() is not None):
                 slot, k = running.pop(future)
                 try:
                     result = future.result()

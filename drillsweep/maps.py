@@ -108,6 +108,9 @@ def build_map(spec, merged: dict, determined: np.ndarray | None = None) -> xr.Da
             growth, "1/s", "growth rate of the linear theory's rightmost root"
         )
     solver = dataclasses.asdict(spec.physics.solver)
+    for axis in spec.axes:  # a solver option that is an axis is a coordinate, not one value
+        if axis.key.startswith("solver."):
+            solver.pop(axis.name)
     attrs = {
         "title": f"drillsweep stability map, {spec.physics.law.model} model",
         "model": spec.physics.law.model,
@@ -129,16 +132,19 @@ def build_map(spec, merged: dict, determined: np.ndarray | None = None) -> xr.Da
 
 def _linear_growth_rates(spec) -> np.ndarray | None:
     """The linear theory's growth rate at every point, or None for a law without one."""
-    rates = []
+    rates, computed = [], {}
     for index, physics in enumerate(spec.slices):
         law, drillstring = physics.law, physics.drillstring
         if law.coupling(drillstring, np.ones(1)) is None:
             return None
-        if spec.in_omega0_nu:  # the plane's grid at once, as the linear map computes it
-            linear = linear_stability_map(spec.omega0, spec.nu, drillstring, law=law)
-            rates.append(linear["growth_rate"].values.ravel())
-        else:
-            rates.append(growth_rates(*spec.slice_points(index), drillstring, law=law))
+        if (law, drillstring) not in computed:  # slices that differ in the solver only
+            if spec.in_omega0_nu:  # the plane's grid at once, as the linear map computes it
+                linear = linear_stability_map(spec.omega0, spec.nu, drillstring, law=law)
+                rate = linear["growth_rate"].values.ravel()
+            else:
+                rate = growth_rates(*spec.slice_points(index), drillstring, law=law)
+            computed[law, drillstring] = rate
+        rates.append(computed[law, drillstring])
     return np.concatenate(rates).reshape(spec.shape)
 
 

@@ -86,24 +86,29 @@ def open_maps(paths) -> xr.Dataset:
     if not files or missing:
         raise ParameterError("paths", missing or paths, "paths or globs of drillsweep maps")
     maps = [open_map(f) for f in files]
-    settings = [map_settings(m) for m in maps]
-    keys = sorted(
-        key
-        for key in set().union(*settings)
-        if not key.startswith(NOT_PHYSICS) and len({repr(s.get(key)) for s in settings}) > 1
-    )
     if len(maps) == 1:
         return maps[0]
+    settings = [map_settings(m) for m in maps]
+    # the settings every map has (a law's own options, keys of newer versions aside),
+    # with one number or word each, that differ between them
+    common = set.intersection(*(set(s) for s in settings))
+    keys = sorted(
+        key
+        for key in common
+        if not key.startswith(NOT_PHYSICS)
+        and all(isinstance(s[key], int | float | str) for s in settings)
+        and len({repr(s[key]) for s in settings}) > 1
+    )
     if not keys:
         raise ParameterError("paths", files, "maps of sweeps that differ in some setting")
     names = {key: "model" if key == "model.name" else key.rsplit(".", 1)[-1] for key in keys}
     if len(set(names.values())) < len(names):  # the same field of two sections
         names = {key: key.replace(".", "_") for key in keys}
-    stacked = [
-        stability_map.expand_dims({name: [setting.get(key)] for key, name in names.items()})
-        for stability_map, setting in zip(maps, settings, strict=True)
-    ]
     try:
+        stacked = [
+            stability_map.expand_dims({name: [setting[key]] for key, name in names.items()})
+            for stability_map, setting in zip(maps, settings, strict=True)
+        ]
         combined = xr.combine_by_coords(
             stacked,
             combine_attrs="drop_conflicts",

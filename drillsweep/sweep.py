@@ -191,7 +191,10 @@ class SweepSpec:
 
     @functools.cached_property
     def _points(self) -> tuple[np.ndarray, np.ndarray]:
-        points = [plane_points(*self.plane, p.drillstring, p.law) for p in self.slices]
+        points = [
+            plane_points(*self.plane, p.drillstring, p.law, _where(values))
+            for p, values in zip(self.slices, combinations(self.axes), strict=True)
+        ]
         omega0, nu = zip(*points, strict=True)
         return np.concatenate(omega0), np.concatenate(nu)
 
@@ -220,6 +223,10 @@ class SweepSpec:
     @property
     def run_dir(self) -> Path:
         return self.run_root / f"{self.physics.law.model}-{self.fingerprint[:12]}"
+
+
+def _where(values: dict) -> str:
+    return "".join(f", at {key} = {value}" for key, value in values.items())
 
 
 def _with_values(physics: Physics, values: dict, solver_factors=()) -> Physics:
@@ -255,16 +262,20 @@ _READ_ONLY_WHERE = (
 )
 
 
-def _warn_of_ignored_settings(solver: SolverOptions) -> None:
-    """Warn of a solver option set away from its default where nothing reads it."""
+def _warn_of_ignored_settings(solvers) -> None:
+    """Warn, once each, of a solver option set away from its default where nothing reads
+    it, in any of ``solvers`` (every slice's)."""
     default = SolverOptions()
-    for name, where, read in _READ_ONLY_WHERE:
-        if getattr(solver, name) != getattr(default, name) and not read(solver):
-            warnings.warn(
-                f"solver.{name} = {getattr(solver, name)!r} is ignored: it is read only "
-                f"where {where}",
-                stacklevel=3,
-            )
+    messages = {}
+    for solver in solvers:
+        for name, where, read in _READ_ONLY_WHERE:
+            if getattr(solver, name) != getattr(default, name) and not read(solver):
+                value = getattr(solver, name)
+                messages[f"solver.{name} = {value!r} is ignored: it is read only where {where}"] = (
+                    None
+                )
+    for message in messages:
+        warnings.warn(message, stacklevel=3)
 
 
 def sweep_spec(cfg: DictConfig) -> SweepSpec:
@@ -273,7 +284,6 @@ def sweep_spec(cfg: DictConfig) -> SweepSpec:
     model = section(cfg, "model")
     law = make_law(model.pop("name"), **model)
     solver = SolverOptions(**section(cfg, "solver"))
-    _warn_of_ignored_settings(solver)
     plane = plane_axes(section(cfg, "grid"))
     configured = {"drillstring": section(cfg, "drillstring"), "model": model}
     configured["solver"] = section(cfg, "solver")
@@ -317,6 +327,7 @@ def sweep_spec(cfg: DictConfig) -> SweepSpec:
         kick_perturbation=perturbation,
     )
     _check_slices(spec, n_jobs if parallel["backend"] == "loky" else 1)
+    _warn_of_ignored_settings(physics.solver for physics in spec.slices)
     return spec
 
 

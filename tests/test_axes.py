@@ -72,6 +72,7 @@ def test_a_grid_below_the_wear_flats_weight_is_refused(composer):
         ("+axes.model.sawtooth=[1,2]", "axes.model.sawtooth"),  # not numeric
         ("+axes.solver.dt=3", "axes.solver.dt"),  # not a list
         ("+axes.solver.dt=[1e-3,1e-3]", "axes.solver.dt"),  # twice the same value
+        ("+axes.solver.dt=[1e-3,5e-4]", "axes.solver.dt"),  # not increasing: a sorted dim
         ("+axes.solver.dt=[1e-3,-1]", "solver.dt"),  # the field's own range
         ("+axes.grid.n_nu=[2,3]", "axes"),  # not a section of the physics
     ],
@@ -140,6 +141,24 @@ def test_no_two_jobs_of_a_multirun_write_one_map(tmp_path):
     assert "Traceback" not in done.stderr
     with xr.open_dataset(tmp_path / "one.nc") as first:  # the first job's map, intact
         assert "crushing_angle: 120" in first.attrs["config_yaml"]
+
+
+def test_open_maps_stacks_the_two_models_along_model():
+    # the improved law's own options are not settings of the original law: not dims
+    stacked = open_maps("results/paper/fig5_[oi]*[ld].nc")
+    assert stacked.label.dims == ("model", "nu", "omega0")
+    for model in ("original", "improved"):
+        with xr.open_dataset(f"results/paper/fig5_{model}.nc") as alone:
+            np.testing.assert_array_equal(stacked.label.sel(model=model).values, alone.label)
+
+
+def test_the_keys_a_multirun_sweeps_are_read_by_hydras_parser():
+    from drillsweep.cli.sweep import _swept_keys
+
+    argv = ["-m", "grid=quick,wob_rpm", "+axes.model.n_rows=[4],[6]", "model=original,improved",
+            "solver.dt=1e-3", "model.crushing_angle=range(120,151,15)",
+            "+axes.solver.dt=[1,2]"]  # fmt: skip
+    assert _swept_keys(argv) == ["grid", "axes.model.n_rows", "model.crushing_angle"]
 
 
 def test_open_maps_refuses_maps_that_do_not_differ_or_do_not_exist(tmp_path, serial_map):

@@ -199,6 +199,18 @@ def test_a_killed_worker_costs_its_own_tile_only(tmp_path, reference):
     assert merged["done"].all() and summary.computed_tiles == len(tiles)
 
 
+def test_a_worker_that_died_while_idle_is_replaced_before_the_next_sweep(tmp_path, reference):
+    from drillsweep import executors
+
+    execute(sweep_spec(_cfg(tmp_path / "first", "parallel.n_jobs=2")))
+    for worker in executors._WORKERS:  # both idle now, kept for the next sweep
+        for pid in list(worker._processes):
+            os.kill(pid, signal.SIGKILL)
+    time.sleep(0.5)
+    merged, _ = execute(sweep_spec(_cfg(tmp_path / "second", "parallel.n_jobs=2")))
+    assert merged["done"].all()
+
+
 def test_a_sweep_with_a_third_axis_resumes_after_sigterm_to_the_uninterrupted_map(tmp_path):
     axis = "+axes.model.crushing_angle=[120.0,150.0]"
     command = [sys.executable, "-m", "drillsweep", *FAST, *SLOW_TILES, axis, "model=improved",

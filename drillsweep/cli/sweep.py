@@ -86,18 +86,40 @@ _WRITTEN: set[Path] = set()
 
 
 def _swept_keys(argv) -> list[str]:
-    """The keys a multirun sweeps (``key=a,b`` or a sweep function), ``model`` aside."""
-    keys = []
-    for arg in argv:
-        key, _, value = arg.partition("=")
-        key = key.lstrip("+~")
-        if not value or key in ("model", "hydra") or key.startswith("hydra."):
-            continue
-        if "," in value.replace("[", "(").split("(")[0] or value.startswith(
-            ("range(", "choice(", "glob(")
-        ):
-            keys.append(key)
-    return keys
+    """The keys and groups a multirun sweeps (Hydra's own parser), ``model`` aside."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    try:  # Hydra's own flags (-m, --multirun, ...) are not overrides
+        overrides = OverridesParser.create().parse_overrides(
+            [arg for arg in argv if not arg.startswith("-")]
+        )
+    except Exception:  # noqa: BLE001 - Hydra reports a bad override itself
+        return []
+    return [
+        o.key_or_group
+        for o in overrides
+        if o.is_sweep_override()
+        and o.key_or_group != "model"
+        and not o.key_or_group.startswith("hydra")
+    ]
+
+
+def _job_value(cfg: DictConfig, key: str) -> str:
+    """A short text for the value of a swept key in this job: a group's choice, a
+    number or a word as it is, anything else (a list, a section) by a digest."""
+    import hashlib
+
+    from hydra.core.hydra_config import HydraConfig
+    from omegaconf import OmegaConf
+
+    choices = HydraConfig.get().runtime.choices
+    if key in choices:
+        return str(choices[key])
+    value = OmegaConf.select(cfg, key)
+    if isinstance(value, int | float | str) and len(str(value)) <= 32 and "/" not in str(value):
+        return str(value)
+    text = OmegaConf.to_yaml(value) if OmegaConf.is_config(value) else repr(value)
+    return hashlib.sha256(text.encode()).hexdigest()[:8]
 
 
 def _job_output_path(cfg: DictConfig) -> None:
@@ -106,7 +128,7 @@ def _job_output_path(cfg: DictConfig) -> None:
     refuse a job whose map another job of the run wrote."""
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
-    from omegaconf import OmegaConf, open_dict
+    from omegaconf import open_dict
 
     if HydraConfig.get().mode != RunMode.MULTIRUN:
         return
@@ -115,7 +137,7 @@ def _job_output_path(cfg: DictConfig) -> None:
     swept = _swept_keys(argv)
     path = Path(cfg.output.path)
     if swept and not given:
-        parts = [f"{k.rsplit('.', 1)[-1]}-{OmegaConf.select(cfg, k)}" for k in swept]
+        parts = [f"{k.rsplit('.', 1)[-1]}-{_job_value(cfg, k)}" for k in swept]
         with open_dict(cfg):
             cfg.output.path = str(path.with_name(f"{path.stem}-{'-'.join(parts)}{path.suffix}"))
     target = Path(cfg.output.path).resolve()
