@@ -5,8 +5,10 @@ its tile finishes, so that the scheduler saves it at once. A worker that dies co
 own tile only:
 
 - ``loky``: each worker is a one-process pool of its own (loky's ``ProcessPoolExecutor``),
-  so that the death of one breaks no other; its tile is handed out again to a fresh
-  worker, up to ``max_attempts`` times. The workers stay up between sweeps of one
+  so that the death of one breaks no other; the tile it was running is handed out again
+  to a fresh worker, up to ``max_attempts`` times (and the one queued behind it, which
+  never started, with it). Each worker holds ``IN_FLIGHT`` tiles, so that it never waits
+  while the scheduler saves a tile. The workers stay up between sweeps of one
   process (the label check's reruns reuse them, kernels loaded) until
   ``shutdown_workers()`` or exit.
 - ``dask``: the tiles go through joblib's Dask backend to the client's cluster; its
@@ -75,49 +77,62 @@ def run_unordered(
         yield from _loky(calls, n_jobs, max_attempts)
 
 
+IN_FLIGHT = 2  # tiles handed to each loky worker at once: the next is queued while one runs
+
+
 def _loky(calls, n_jobs: int, max_attempts: int):
     pending = list(range(len(calls)))[::-1]  # popped from the end: in order
-    attempts = [0] * len(calls)
-    running = {}  # future -> (worker slot, call)
+    deaths = [0] * len(calls)
+    running = {}  # future -> (worker slot, call, its executor)
+    queue = {}  # executor -> its futures in the order they were handed to it
     finished = False
 
     def start(slot: int) -> None:
         if pending:
             k = pending.pop()
-            attempts[k] += 1
             function, arguments = calls[k]
             try:
-                future = _worker(slot).submit(function, *arguments)
+                executor = _worker(slot)
+                future = executor.submit(function, *arguments)
             except BrokenProcessPool:  # the worker died between its check and now
                 _retire(slot)
-                future = _worker(slot).submit(function, *arguments)
-            running[future] = (slot, k)
+                executor = _worker(slot)
+                future = executor.submit(function, *arguments)
+            running[future] = (slot, k, executor)
+            queue.setdefault(executor, []).append(future)
 
     try:
         for slot in range(min(n_jobs, len(calls))):
-            start(slot)
+            for _ in range(IN_FLIGHT):
+                start(slot)
         while running:
             done, _ = wait(running, return_when=FIRST_COMPLETED)
             # the finished tiles first: a tile whose workers died for good is raised
             # only after the others that came back with it are handed on
             for future in sorted(done, key=lambda f: f.exception() is not None):
-                slot, k = running.pop(future)
+                slot, k, executor = running.pop(future)
+                was_running = queue[executor][0] is future  # not merely queued behind
+                queue[executor].remove(future)
                 try:
                     result = future.result()
                 except BrokenProcessPool as error:  # this worker died, no other
-                    _retire(slot)
-                    if attempts[k] >= max_attempts:
-                        raise WorkersDied(
-                            f"the workers of one tile died {attempts[k]} times ({error})"
-                        ) from error
-                    warnings.warn(
-                        f"a worker died ({type(error).__name__}); its tile runs again",
-                        stacklevel=4,
-                    )
+                    if _WORKERS[slot] is executor:
+                        _retire(slot)
+                    if was_running:
+                        deaths[k] += 1
+                        if deaths[k] >= max_attempts:
+                            raise WorkersDied(
+                                f"the workers of one tile died {deaths[k]} times ({error})"
+                            ) from error
+                        warnings.warn(
+                            f"a worker died ({type(error).__name__}); its tile runs again",
+                            stacklevel=4,
+                        )
                     pending.append(k)
                 else:
                     yield k, result
-                start(slot)
+                while sum(1 for s, _, _ in running.values() if s == slot) < IN_FLIGHT and pending:
+                    start(slot)
         finished = True
     finally:
         if not finished:  # interrupted, or an error: no worker outlives the sweep's end
