@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from .axes import PLANE_AXES
 from .labels import cf_attributes, classify_many
 from .linear_stability import growth_rates, linear_stability_map, stability_boundary
 from .outputs import HALF_RANGES, LABEL_CODES, METRIC_INDEX, METRICS, RENAMED, STATUS_NAMES
@@ -46,7 +47,7 @@ def label_points(spec, merged: dict) -> np.ndarray:
     """
     labels = np.empty(spec.n_points, dtype=np.int8)
     for index, physics in enumerate(spec.slices):
-        part = slice(index * spec.plane_size, (index + 1) * spec.plane_size)
+        part = spec.slice_part(index)
         solver = physics.solver
         labels[part] = classify_many(
             merged["statuses"][part],
@@ -114,7 +115,7 @@ def build_map(spec, merged: dict, determined: np.ndarray | None = None) -> xr.Da
     attrs = {
         "title": f"drillsweep stability map, {spec.physics.law.model} model",
         "model": spec.physics.law.model,
-        "plane": "omega0_nu" if spec.in_omega0_nu else "wob_rpm",
+        "plane": spec.plane_name,
         "drillsweep_version": __version__,
         "git_commit": _git_commit(),
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
@@ -224,7 +225,7 @@ def summarize(stability_map: xr.Dataset) -> str:
 
 
 # the planes of a map, (rows, columns): a 2-D slice over one of them is drawn with it
-PLANES = (("nu", "omega0"), ("weight_on_bit", "rotary_speed"))
+PLANES = tuple((rows[0], columns[0]) for rows, columns in PLANE_AXES.values())
 
 
 def plane_dims(stability_map) -> tuple[str, str]:

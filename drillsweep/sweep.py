@@ -36,7 +36,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from . import __version__
-from .axes import Axis, combinations, parameter_axes, plane_axes, plane_points
+from .axes import PLANE_AXES, Axis, combinations, parameter_axes, plane_axes, plane_points
 from .checks import CHECK_MODES, UNDETERMINED, candidates, determination
 from .config import drillstring_from_config, section
 from .executors import WorkersDied, run_unordered
@@ -165,8 +165,19 @@ class SweepSpec:
         return math.prod(self.shape)
 
     @property
+    def plane_name(self) -> str:
+        """The plane's name in ``axes.PLANES``: ``omega0_nu`` or ``wob_rpm``."""
+        return next(
+            name for name, (_, columns) in PLANE_AXES.items() if columns[0] == self.plane[1].name
+        )
+
+    @property
     def in_omega0_nu(self) -> bool:
-        return self.plane[1].name == "omega0"
+        return self.plane_name == "omega0_nu"
+
+    def slice_part(self, index: int) -> slice:
+        """The flat indices of slice ``index``'s points."""
+        return slice(index * self.plane_size, (index + 1) * self.plane_size)
 
     @property
     def omega0(self) -> np.ndarray:
@@ -200,7 +211,7 @@ class SweepSpec:
 
     def slice_points(self, index: int) -> tuple[np.ndarray, np.ndarray]:
         """(ω0, ν) of every point of slice ``index``, flat in C order over the plane."""
-        part = slice(index * self.plane_size, (index + 1) * self.plane_size)
+        part = self.slice_part(index)
         return self._points[0][part], self._points[1][part]
 
     def flat_points(self) -> tuple[np.ndarray, np.ndarray]:
@@ -790,7 +801,7 @@ def check_labels(spec: SweepSpec, merged: dict) -> np.ndarray | None:
     else:  # the rule looks at each slice's plane on its own
         picked = []
         for index, physics in enumerate(spec.slices):
-            part = slice(index * spec.plane_size, (index + 1) * spec.plane_size)
+            part = spec.slice_part(index)
             rotation_speed, _ = to_dimensional(*spec.slice_points(index), physics.drillstring)
             rule = candidates(
                 labels[part],
@@ -799,7 +810,7 @@ def check_labels(spec: SweepSpec, merged: dict) -> np.ndarray | None:
                 rotation_speed,
                 physics.solver.stationary_tolerance,
             )
-            picked.append(rule + index * spec.plane_size)
+            picked.append(rule + part.start)
         checked = np.concatenate(picked)
     rechecks = []
     for recheck in check_specs(spec):
