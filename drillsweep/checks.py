@@ -15,7 +15,7 @@ could change, by a rule on the first run's own metrics (``candidates``):
 * a neighbour of the cell has another label (the boundaries);
 * the second-half deviation lies within a factor of ten of a threshold the classifier
   compares it with: the stationary tolerance, or the ceiling below which a resolved
-  decay counts as stationary (``labels.DECAY_CEILING``);
+  decay counts as stationary (``solver.decay_ceiling``);
 * the depth of cut came within 30 % of d0 of zero (contact nearly lost), or the
   rotation speed within 10 % of Ω0 of zero.
 
@@ -63,6 +63,7 @@ def candidates(
     shape: tuple[int, int],
     rotation_speed: np.ndarray,
     stationary_tolerance: float,
+    decay_ceiling: float = DECAY_CEILING,
 ) -> np.ndarray:
     """Flat indices of the cells whose label could change (module docstring).
 
@@ -73,7 +74,7 @@ def candidates(
     with np.errstate(invalid="ignore"):
         deviation = metrics[:, _DEVIATION]
         near_tolerance = np.zeros(deviation.shape, bool)
-        for threshold in (stationary_tolerance, DECAY_CEILING):
+        for threshold in (stationary_tolerance, decay_ceiling):
             near_tolerance |= (deviation >= threshold / MARGIN) & (deviation <= threshold * MARGIN)
         grazing = metrics[:, _DEPTH_MIN] < CONTACT_MARGIN * metrics[:, _D0]
         stopping = metrics[:, _SPEED_MIN] < rotation_speed / MARGIN

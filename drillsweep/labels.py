@@ -16,9 +16,10 @@ Rules (over the evaluation window, the last ``window`` seconds of the run):
 * ``stationary``: neither, and the perturbation dies out in both motions: over the
   second half of the window max |Φ̇ − Ω0|/Ω0 and max |d − d0|/d0 both stay below
   ``stationary_tolerance`` (default 1e-3), or the run resolves their decay: the second
-  half's maximum deviation is below ``DECAY_CEILING`` (5 %) and smaller than the first
-  half's by a rate of at least ``DECAY_RATE`` (0.025 1/s, a fall by 22 % over the 10 s
-  between the halves of a 20 s window);
+  half's maximum deviation is below ``decay_ceiling`` (default 5 %) and smaller than the
+  first half's by a rate of at least ``decay_rate`` (default 0.025 1/s, a fall by 22 %
+  over the 10 s between the halves of a 20 s window); both are solver options
+  (``solver.decay_rate``, ``solver.decay_ceiling``) that only the labels read;
 * ``oscillating``: neither, and a vibration of larger relative amplitude remains
   (a limit cycle, or a perturbation that decays too slowly to die out in the run);
 * ``failed``: the kernel returned a non-zero status (``outputs.STATUSES``).
@@ -54,7 +55,14 @@ DECAY_CEILING = 0.05  # [1] relative deviation
 _D0 = METRIC_INDEX["stationary_depth_of_cut"]
 
 
-def classify_many(statuses, metrics, stationary_tolerance: float, bounce_tolerance: float):
+def classify_many(
+    statuses,
+    metrics,
+    stationary_tolerance: float,
+    bounce_tolerance: float,
+    decay_rate: float = DECAY_RATE,
+    decay_ceiling: float = DECAY_CEILING,
+):
     """Label codes (int8) of runs from their statuses (P,) and metrics (P, N_METRICS)."""
     statuses = np.asarray(statuses)
     metrics = np.asarray(metrics, dtype=float).reshape(statuses.size, -1)
@@ -63,7 +71,7 @@ def classify_many(statuses, metrics, stationary_tolerance: float, bounce_toleran
         loose = metrics[:, _DEPTH_MIN] < -bounce_tolerance * metrics[:, _D0]
         deviation, first = metrics[:, _DEVIATION], metrics[:, _DEVIATION_FIRST]
         rate = np.log(deviation / first) / (0.5 * metrics[:, _WINDOW])
-        decaying = (deviation < DECAY_CEILING) & (rate <= -DECAY_RATE)
+        decaying = (deviation < decay_ceiling) & (rate <= -decay_rate)
         settled = (deviation <= stationary_tolerance) | decaying
     labels = np.where(settled, STATIONARY, OSCILLATING)
     labels = np.where(loose, BIT_BOUNCE, labels)
@@ -73,9 +81,14 @@ def classify_many(statuses, metrics, stationary_tolerance: float, bounce_toleran
     return labels.astype(np.int8)
 
 
-def classify(status: int, metrics, stationary_tolerance: float, bounce_tolerance: float = 0.0):
+def classify(status: int, metrics, stationary_tolerance: float, bounce_tolerance: float = 0.0,
+             decay_rate: float = DECAY_RATE, decay_ceiling: float = DECAY_CEILING):  # fmt: skip
     """Label code of one run from the kernel's status and window metrics."""
-    return int(classify_many([status], metrics, stationary_tolerance, bounce_tolerance)[0])
+    return int(
+        classify_many(
+            [status], metrics, stationary_tolerance, bounce_tolerance, decay_rate, decay_ceiling
+        )[0]
+    )
 
 
 def cf_attributes() -> dict:

@@ -54,6 +54,8 @@ def label_points(spec, merged: dict) -> np.ndarray:
             merged["metrics"][part],
             solver.stationary_tolerance,
             solver.bounce_tolerance,
+            solver.decay_rate,
+            solver.decay_ceiling,
         )
     return labels
 

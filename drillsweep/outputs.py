@@ -43,6 +43,7 @@ METRICS = (
         "deviation_first_half",
         "1",
         "max relative deviation from stationary drilling, first half of the window",
+        map_variable=True,  # with the second half's, the decay rate the labels read
     ),
     Metric(
         "deviation_second_half",

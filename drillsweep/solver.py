@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 import xarray as xr
 
+from . import labels
 from .labels import classify
 from .laws import LAWS, BitRockLaw, OriginalLaw, StationaryDrilling, law_option_names, make_law
 from .numerics import kernel as numerics_kernel
@@ -44,6 +45,8 @@ class SolverOptions:
     axial_kick: float = 1.0  # U̇(0+) = axial_kick V0 (eq. 21 has 1)
     stationary_tolerance: float = 1e-3  # relative deviation below which a run is stationary
     bounce_tolerance: float = 1e-2  # clearance, relative to d0, that makes a loss of contact count
+    decay_rate: float = labels.DECAY_RATE  # a resolved decay of the deviation [1/s] is stationary
+    decay_ceiling: float = labels.DECAY_CEILING  # ... if below this relative deviation
     early_stop: bool = True  # stop once the perturbation has died out (label unchanged)
     early_stop_tolerance: float = 1e-4  # relative deviation that counts as died out
     check_interval: float = 1.0  # how often the early-stop test runs [s]
@@ -79,6 +82,8 @@ class SolverOptions:
             "solver.stationary_tolerance", self.stationary_tolerance, lower=0.0, lower_open=True
         )
         check_real("solver.bounce_tolerance", self.bounce_tolerance, lower=0.0)
+        check_real("solver.decay_rate", self.decay_rate, lower=0.0, lower_open=True, unit="1/s")
+        check_real("solver.decay_ceiling", self.decay_ceiling, lower=0.0, upper=1.0)
         check_real(
             "solver.early_stop_tolerance",
             self.early_stop_tolerance,
@@ -329,6 +334,8 @@ class Simulator:
             metrics,
             self.options.stationary_tolerance,
             self.options.bounce_tolerance,
+            self.options.decay_rate,
+            self.options.decay_ceiling,
         )
         return PointResult(label=label, status=int(status), metrics=metrics)
 

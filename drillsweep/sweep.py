@@ -62,7 +62,7 @@ NUMERICS_SOURCES = (
     "plane.py",
 )
 # solver options that only the labels read: not part of the fingerprint
-CLASSIFICATION_OPTIONS = ("stationary_tolerance", "bounce_tolerance")
+CLASSIFICATION_OPTIONS = ("stationary_tolerance", "bounce_tolerance", "decay_rate", "decay_ceiling")
 
 
 def numerics_digest() -> str:
@@ -809,6 +809,7 @@ def check_labels(spec: SweepSpec, merged: dict) -> np.ndarray | None:
                 spec.plane_shape,
                 rotation_speed,
                 physics.solver.stationary_tolerance,
+                physics.solver.decay_ceiling,
             )
             picked.append(rule + part.start)
         checked = np.concatenate(picked)

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from drillsweep import DrillString, ParameterError, rightmost_root, simulate, simulate_point
+from drillsweep.laws import ImprovedLaw
 from drillsweep.numerics import layout
 from drillsweep.outputs import STATUS_NAMES
 from drillsweep.solver import SolverOptions
@@ -365,8 +366,6 @@ def test_the_improved_law_starts_from_its_own_equilibrium():
 
 
 def test_the_improved_law_linearises_its_mean_cutting_force():
-    from drillsweep.laws import ImprovedLaw
-
     law = ImprovedLaw()
     assert law.mean_factor == 0.5
     root = rightmost_root(*STABLE, law=law)
@@ -401,6 +400,27 @@ def test_axial_rest_engages_and_holds_instead_of_chattering(point):
     assert np.max(np.abs(np.diff(run.weight_on_bit.values))[held]) < 1e-3 * ds.friction_weight
 
 
+@pytest.mark.parametrize("dt", [1e-3, 1.25e-4])
+@pytest.mark.parametrize("point", [(3.6, 0.3), (3.0, 1.0), (2.5, 0.5)])
+def test_the_wear_flats_carry_w_f_whenever_the_bit_moves_down(point, dt):
+    # eq. 7: a bit in contact that moves down (U̇ > 0) carries W_c + W_f, one that moves up
+    # W_c alone. The weight on bit of the time series comes from each step's end
+    # accelerations, so a step solved with the flats on the wrong side of U̇ = 0 shows as
+    # a weight without W_f while the bit sinks (or with it while the bit rises). In
+    # the improved model's oscillations the bit passes through U̇ ≈ 0 thousands of
+    # times, with a force that jumps at every chip
+    ds = DrillString()
+    run = simulate(*point, "improved", dt=dt, duration=20.0, window=5.0, early_stop=False)
+    v, d = run.axial_velocity.values[1:], run.depth_of_cut.values[1:]
+    free = ~run.resting.values[1:] & ~run.stuck.values[1:] & (d > 0)
+    cutting_peak = ds.cutting_weight_per_depth * d  # S ≤ 1: the cutting weight's bound
+    weight = run.weight_on_bit.values[1:]
+    sinking, rising = free & (v > 0), free & (v < 0)
+    assert sinking.sum() > 1000 and run.attrs["rest_fraction"] > 0.02
+    assert np.all(weight[sinking] >= ds.friction_weight * (1 - 1e-9))
+    assert np.all(weight[rising] <= cutting_peak[rising] * (1 + 1e-9) + 1e-6)
+
+
 @pytest.mark.parametrize("rest_torque", ["proportional", "full"])
 def test_friction_torque_at_rest_is_the_share_of_t_f_the_flats_carry(rest_torque):
     # read off the time series, which holds the forces from the equations of motion at
@@ -424,31 +444,56 @@ def test_friction_torque_at_rest_is_the_share_of_t_f_the_flats_carry(rest_torque
     np.testing.assert_allclose(friction, expected, atol=1e-6)
 
 
-def _excess_over_last_pass(run, n_blades):
-    """max over samples of d(t) − n (U(t) − U(t')), t' the latest time the previous blade
-    was at the bit's angle (interpolated on the time series), relative to d0."""
+def _rock_at(level_angle, angle, position, lo, hi, k, sector):
+    """The deepest bit position at the angles level_angle − m sector, m ≥ 0, over the
+    steps before step k − 1 (positions interpolated linearly in the angle), or NaN."""
+    level = level_angle - np.floor((level_angle - lo[: k - 1]) / sector) * sector
+    j = np.flatnonzero(
+        (lo[: k - 1] <= level_angle) & (level <= hi[: k - 1]) & (hi[: k - 1] > lo[: k - 1])
+    )
+    if j.size == 0:
+        return math.nan
+    w = (level[j] - angle[j]) / (angle[j + 1] - angle[j])
+    return np.max(position[j] + w * (position[j + 1] - position[j]))
+
+
+def _excess_over_deepest_pass(run, n_blades, dt=1e-3, nodes_per_step=2.0):
+    """max over samples of d(t) − n (U(t) − R(Φ(t))), relative to d0.
+
+    R is the rock rebuilt from the time series alone: at each node of the surface's
+    grid (node angles q Δθ, Δθ from the solver's rule in ``solver.py``), the deepest bit
+    position at any earlier pass of any blade over it (angles modulo one blade sector,
+    positions interpolated at the crossings), and linear between nodes. The grid is
+    the formulation's own discretisation: between nodes, where the bit's position
+    against its angle is steep (it turns slowly, near stick, while moving axially), no
+    finer reconstruction is what the formulation claims."""
     angle, position, depth = (run[v].values for v in ("bit_angle", "bit_position", "depth_of_cut"))
     sector = 2 * math.pi / n_blades
+    nodes = max(8, math.ceil(sector / (run.attrs["rotation_speed_top"] * dt) * nodes_per_step))
+    spacing = sector / nodes
+    lo = np.minimum(angle[:-1], angle[1:])
+    hi = np.maximum(angle[:-1], angle[1:])
     excess = []
     for k in range(len(angle) // 2, len(angle), 7):
-        target = angle[k] - sector
-        behind = np.flatnonzero((angle[:k] - target) * (angle[1 : k + 1] - target) <= 0)
-        if behind.size == 0 or angle[behind[-1] + 1] == angle[behind[-1]]:
-            continue
-        j = behind[-1]
-        w = (target - angle[j]) / (angle[j + 1] - angle[j])
-        earlier = position[j] + w * (position[j + 1] - position[j])
-        excess.append(depth[k] - n_blades * (position[k] - earlier))
+        target = angle[k] - sector  # where the previous blade was over this rock point
+        left = math.floor(target / spacing) * spacing
+        w = (target - left) / spacing
+        rock = (1 - w) * _rock_at(left, angle, position, lo, hi, k, sector) + w * _rock_at(
+            left + spacing, angle, position, lo, hi, k, sector
+        )
+        if math.isfinite(rock):
+            excess.append(depth[k] - n_blades * (position[k] - rock))
     assert len(excess) > 1000
     return max(excess) / _stationary_depth(run)
 
 
 def test_the_bottom_hole_surface_bounds_the_depth_of_cut_through_stick_and_bounce():
     # at a point of stick-slip and bit-bounce: (i) no penetration while stuck; (ii) the
-    # rock is the deepest pass of any blade, so the depth of cut is never more than n
-    # times the bit's descent since the previous blade passed the same angle, up to the
-    # surface's nodes (3e-3 d0 seen); eq. 6 on the bit's own history (delay) measures
-    # against positions held while lifted off and exceeds it by tens of d0
+    # rock is the deepest pass of any blade, so the depth of cut is n times the bit's
+    # height over the deepest earlier pass at its angle, rebuilt from the time series
+    # on the surface's node grid (to 1e-8 d0 seen); eq. 6 on the bit's own history
+    # (delay) measures against positions held while lifted off and exceeds it by tens
+    # of d0
     ds = DrillString()
     runs = {
         depth_of_cut: simulate(
@@ -459,8 +504,8 @@ def test_the_bottom_hole_surface_bounds_the_depth_of_cut_through_stick_and_bounc
     run = runs["surface"]
     assert run.attrs["stick_fraction"] > 0.05 and run.attrs["loose_fraction"] > 0.05
     assert np.all(run.axial_velocity.values[run.stuck.values] <= 0.0)
-    assert _excess_over_last_pass(run, ds.n_blades) < 1e-2
-    assert _excess_over_last_pass(runs["delay"], ds.n_blades) > 1.0
+    assert _excess_over_deepest_pass(run, ds.n_blades) < 1e-6
+    assert _excess_over_deepest_pass(runs["delay"], ds.n_blades) > 1.0
     # the hole deepens at the feed on average, which the bit's own window mean need not
     assert run.attrs["penetration_rate"] == pytest.approx(run.attrs["feed_velocity_top"], rel=0.2)
 
@@ -481,6 +526,27 @@ def test_a_perturbation_decaying_too_slowly_to_die_out_is_stationary_by_its_deca
     )
     assert rate == pytest.approx(growth, rel=0.1)
     assert label == "stationary"
+    # the rule's rate is an option: asking for a faster decay leaves the run oscillating
+    assert simulate_point(*point, decay_rate=0.1)[0] == "oscillating"
     # left of the boundary the kick grows into a limit cycle: not stationary
     assert rightmost_root(5.18, 1.0).real > 0
     assert simulate_point(5.18, 1.0)[0] == "oscillating"
+
+
+@pytest.mark.parametrize("point", [(3.794, 2.0814), (5.3543, 1.2442), (4.0251, 0.4686)])
+def test_fast_cutter_rows_leave_no_alias_in_a_linearly_stable_cell(point):
+    # cells that the linear theory calls stable, where the exact step mean of the
+    # sawtooth (a box filter) let an alias of the chips hold the depth of cut off d0 by
+    # more than the stationary tolerance for the whole run at dt = 1 ms; blending the
+    # rows whose chips take few steps into their mean removes it, as halving the step does
+    assert rightmost_root(*point, law=ImprovedLaw()).real < 0
+    label, metrics = simulate_point(*point, "improved", resolved_chip_steps=0.0)
+    assert label == "oscillating"
+    assert metrics["deviation_second_half"] > 1e-3
+    assert metrics["deviation_second_half"] == pytest.approx(
+        metrics["deviation_first_half"], rel=0.1
+    )
+    label, metrics = simulate_point(*point, "improved")
+    assert label == "stationary" and metrics["deviation_second_half"] < 1e-3
+    label, metrics = simulate_point(*point, "improved", dt=5e-4, resolved_chip_steps=0.0)
+    assert label == "stationary"

@@ -19,9 +19,11 @@ from drillsweep.numerics.surface import init_surface, surface_at
 ROWS = ImprovedLaw().row_tables(DrillString())
 
 
-def cutting_factors(phases, turned, depth, peak, parts=improved.SAWTOOTH_PARTS):
-    """The improved law's factors, through its kernel function, for a sawtooth peak."""
-    lp, rows = ImprovedLaw(sawtooth_peak=peak).kernel_parameters(DrillString())
+def cutting_factors(phases, turned, depth, peak, parts=improved.SAWTOOTH_PARTS, resolved=0.0):
+    """The improved law's factors, through its kernel function, for a sawtooth peak
+    (by default every row's exact step mean: ``resolved_chip_steps = 0``)."""
+    law = ImprovedLaw(sawtooth_peak=peak, resolved_chip_steps=resolved)
+    lp, rows = law.kernel_parameters(DrillString())
     return parts.factors(lp, rows, phases, turned, depth)
 
 
@@ -56,6 +58,34 @@ def test_step_averaged_sawtooth_matches_a_sampled_average(turned, depth, peak):
     assert np.all(advances > 0)
     assert torque == pytest.approx(peak * np.dot(ROWS[0], means), rel=1e-12)
     assert weight == pytest.approx(peak * np.dot(ROWS[1], means), rel=1e-12)
+
+
+@pytest.mark.parametrize("resolved", [16.0, 4.0])
+def test_rows_whose_chips_take_few_steps_are_blended_into_their_mean(resolved):
+    # one step over which the rows advance from 1/60 to about 2 chips: a row with at
+    # least `resolved` steps per chip keeps its exact step mean, one with half that
+    # many or fewer takes S's mean 1/2, and those between a linear blend in chips/step
+    rng = np.random.default_rng(11)
+    phases = np.zeros((2, ROWS.shape[1]))
+    phases[0] = rng.random(ROWS.shape[1])
+    depth = 2e-4
+    advances = np.geomspace(1 / 60, 2.0, ROWS.shape[1])
+    seen = set()
+    for k, chips in enumerate(advances):
+        turned = chips * depth / ROWS[3, k]
+        weight = np.clip(resolved * turned / depth * ROWS[3] - 1.0, 0.0, 1.0)
+        seen |= {"exact" if w == 0 else "mean" if w == 1 else "blend" for w in weight}
+        exact = np.array(
+            [
+                _chip_by_chip_mean(p, turned / depth * r)
+                for p, r in zip(phases[0], ROWS[3], strict=True)
+            ]
+        )
+        means = exact + weight * (0.5 - exact)
+        torque, weight_factor = cutting_factors(phases, turned, depth, 1.0, resolved=resolved)
+        assert torque == pytest.approx(np.dot(ROWS[0], means), rel=1e-12)
+        assert weight_factor == pytest.approx(np.dot(ROWS[1], means), rel=1e-12)
+    assert seen == {"exact", "blend", "mean"}
 
 
 def test_a_step_that_does_not_turn_forward_takes_the_sawtooth_at_its_start():

@@ -441,3 +441,14 @@ def test_a_change_of_a_label_rule_relabels_saved_tiles_without_simulating(tmp_pa
     xr.testing.assert_equal(relabelled, admits)
     for name in ("rotation_speed_amplitude", "residual_deviation", "steps"):
         xr.testing.assert_equal(first[name], looser[name])
+    # the decay rule's constants are classification options too: any fall of the
+    # deviation between the window's halves, at any size, now counts as a resolved
+    # decay; again the same tiles, and exactly the oscillating cells whose stored
+    # deviation fell are relabelled
+    loose, summary, _ = run(
+        _cfg(tmp_path, "parallel.n_jobs=1", "solver.decay_rate=1e-9", "solver.decay_ceiling=1.0")
+    )
+    assert summary.computed_points == 0
+    fell = oscillating & (first.residual_deviation < first.deviation_first_half)
+    assert int(fell.sum()) > 0
+    xr.testing.assert_equal((first.label != stationary) & (loose.label == stationary), fell)

@@ -12,6 +12,8 @@ kick: 1.1                     # Φ̇(0+) = kick Ω0 (eq. 22)
 axial_kick: 1.0               # U̇(0+) = axial_kick V0 (eq. 21)
 stationary_tolerance: 1.0e-3  # relative deviation below which a run is stationary
 bounce_tolerance: 1.0e-2      # lift-off counts as bit-bounce beyond this clearance / d0
+decay_rate: 0.025             # a deviation decaying this fast [1/s] between the window halves ...
+decay_ceiling: 0.05           # ... and below this is stationary (labels.py)
 early_stop: true              # stop once the perturbation has died out
 early_stop_tolerance: 1.0e-4    # at most stationary_tolerance / 10
 check_interval: 1.0           # [s]

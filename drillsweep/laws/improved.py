@@ -15,8 +15,17 @@ reproduce the original law to rounding, an invariant the tests check.
 
 The sawtooth is far faster than any time step the string needs (Δα_k is a few
 milliradians at d ≈ 0.2 mm): the kernel therefore uses the exact average of S_ck over
-the angle the bit turns in each step, so the result converges as the step shrinks
-instead of aliasing.
+the angle the bit turns in each step, so the result converges as the step shrinks.
+That average is a box filter, which passes a sawtooth's harmonics attenuated only as
+1/m²: a row whose chips take a few steps or less still leaves an alias, and one that
+falls near a lightly damped mode of the string (the regenerative mode near half the
+blade-passing frequency) holds a deviation of 1-5e-3 d0 in cells that the linear
+theory calls stable, and that at half the step decay (docs/reproduction.md). A row
+whose chips pass in fewer than ``resolved_chip_steps`` steps therefore contributes a
+blend of its step average and S's mean over a chip (``factors``), all mean from half
+that many steps per chip: at 1 ms and the default 16, typically every row but the
+innermost. The blend vanishes as the step shrinks, so the limit is the same model;
+``resolved_chip_steps = 0`` keeps every row's exact step average.
 
 Stationary state (docs/model.md, reading 7): in uniform drilling every row's phase
 advances uniformly, so each S_ck averages to half its peak and the mean cutting forces
@@ -44,7 +53,8 @@ from .base import BitRockLaw, inverse_of_eq10, linear_cutting_coupling, scaled_e
 SAWTOOTH_SHAPES = ("sawtooth", "unity")
 STATIONARY_STATES = ("mean_force", "eq2")
 L_PEAK = original.N_LAW_PAR  # peak of S_ck, after the constants of eqs. 2-3
-N_LAW_PAR = L_PEAK + 1
+L_RESOLVED = L_PEAK + 1  # steps per chip from which a row's step average is used as it is
+N_LAW_PAR = L_PEAK + 2
 
 
 @njit(inline="always", error_model="numpy")
@@ -68,6 +78,18 @@ def sawtooth_value(progress):
 
 
 @njit(inline="always", error_model="numpy")
+def sawtooth_mean_integral(advance):
+    """Twice the integral of S's mean (1/2) over an advance: the advance itself."""
+    return advance
+
+
+@njit(inline="always", error_model="numpy")
+def unity_mean_integral(advance):
+    """Twice the integral of S ≡ 1 over an advance."""
+    return 2.0 * advance
+
+
+@njit(inline="always", error_model="numpy")
 def unity_integral(progress, advance):
     """Twice the integral of S ≡ 1 over an advance: 2 × advance."""
     return 2.0 * advance
@@ -79,7 +101,7 @@ def unity_value(progress):
     return 1.0
 
 
-def _row_parts(integral, value, step_averaged):
+def _row_parts(integral, value, step_averaged, step_mean):
     """The kernel functions of the rows for a sawtooth shape (integral and value of S)."""
 
     @njit(inline="always", error_model="numpy")
@@ -92,13 +114,18 @@ def _row_parts(integral, value, step_averaged):
         is below 1e-12 chips in some row (the factor is then S at the start).
 
         Row k advances by A_k = (turned / d) · rows[3, k] chips, and its mean S is its
-        integral divided by A_k. The torque factor Σ_k rows[0, k] · mean_k is therefore
+        integral divided by A_k. A row whose chips pass in fewer steps than the law's
+        ``resolved_chip_steps`` R contributes a blend of that mean and S's mean over a
+        chip, weighted by clamp(R A_k − 1, 0, 1): its exact step average from R steps
+        per chip on, S's mean from R/2 steps per chip and faster (the module docstring).
+        The torque factor Σ_k rows[0, k] · mean_k is therefore
         (d / turned) · Σ_k rows[4, k] · (2 × integral_k): one reciprocal for all rows.
         The integrals are computed in a loop of their own, with no sum carried from row
         to row, and the sums follow in row order; split so, the step measured 5-8 %
         faster than with the sums inside the rows' loop.
         """
         peak = lp[L_PEAK]
+        resolved = lp[L_RESOLVED]
         n_rows = rows.shape[1]
         scale = turned * (1.0 / depth)
         if not (turned > 0.0 and depth > 0.0 and scale * rows[6, 0] > 1e-12):
@@ -109,7 +136,10 @@ def _row_parts(integral, value, step_averaged):
                 weight += rows[1, k] * value(phases[0, k])
             return peak * torque, peak * weight
         for k in range(n_rows):
-            phases[1, k] = integral(phases[0, k], scale * rows[3, k])
+            chips = scale * rows[3, k]
+            exact = integral(phases[0, k], chips)
+            blend = min(max(resolved * chips - 1.0, 0.0), 1.0)
+            phases[1, k] = exact + blend * (step_mean(chips) - exact)
         torque = 0.0
         weight = 0.0
         for k in range(n_rows):
@@ -156,8 +186,8 @@ def advance(lp, rows, phases, turned, depth):
 # predicts that angle before its first look-up (STEP_AVERAGED); with S ≡ 1 they do not,
 # and the step takes the original law's path through the iteration, so that the two can
 # be compared to rounding
-SAWTOOTH_PARTS = _row_parts(sawtooth_integral, sawtooth_value, True)
-UNITY_PARTS = _row_parts(unity_integral, unity_value, False)
+SAWTOOTH_PARTS = _row_parts(sawtooth_integral, sawtooth_value, True, sawtooth_mean_integral)
+UNITY_PARTS = _row_parts(unity_integral, unity_value, False, unity_mean_integral)
 
 
 @dataclass(frozen=True)
@@ -169,6 +199,7 @@ class ImprovedLaw(BitRockLaw):
     sawtooth_peak: float = 1.0  # peak of S_ck [1]; 2 keeps the mean cutting force
     sawtooth: str = "sawtooth"  # "unity": S ≡ 1, for the invariant check
     stationary_state: str = "mean_force"  # or "eq2": the original law's (earlier versions)
+    resolved_chip_steps: float = 16.0  # steps per chip from which a row is not blended [1]
 
     name = "improved"
 
@@ -186,6 +217,7 @@ class ImprovedLaw(BitRockLaw):
         check_real("model.sawtooth_peak", self.sawtooth_peak, lower=0.0, lower_open=True)
         check_choice("model.sawtooth", self.sawtooth, SAWTOOTH_SHAPES)
         check_choice("model.stationary_state", self.stationary_state, STATIONARY_STATES)
+        check_real("model.resolved_chip_steps", self.resolved_chip_steps, lower=0.0, upper=1e6)
 
     @property
     def mean_factor(self) -> float:
@@ -234,6 +266,7 @@ class ImprovedLaw(BitRockLaw):
     def kernel_parameters(self, drillstring: DrillString):
         lp = original.law_parameters(drillstring, N_LAW_PAR)
         lp[L_PEAK] = self.sawtooth_peak
+        lp[L_RESOLVED] = self.resolved_chip_steps
         return lp, self.row_tables(drillstring)
 
     def stationary(self, drillstring: DrillString, rotation_speed: float, feed_velocity: float):

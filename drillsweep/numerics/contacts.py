@@ -81,12 +81,14 @@ def flats_share(par, limits, t, u, d):
 
 
 @njit(inline="always", error_model="numpy")
-def resolve(par, limits, t1, u0, v0, p0, w0, u1, v1, p1, w1, d1, stick, rest, flats_loaded):
+def resolve(par, limits, t1, u0, v0, p0, w0, u1, v1, p1, w1, d1, stick, rest, flats_loaded, stops):
     """Enter or leave stick and rest at the end of a step.
 
     ``limits`` = (forward torque capacity, backward, cutting weight, wear-flat weight
     limit) at the end state; ``flats_loaded`` says whether the step was solved with the
-    wear flats carrying W_f (the integrator's branch, chosen at its predicted end).
+    wear flats carrying W_f (the integrator's branch, chosen at its predicted end);
+    ``stops`` that neither branch of the flats gives a motion consistent with it (the
+    integrator's step), so that the bit stops at the step's crossing of U̇ = 0.
     Returns (u1, v1, p1, w1, stick, rest, changed).
     """
     dt = par[P_DT]
@@ -111,8 +113,17 @@ def resolve(par, limits, t1, u0, v0, p0, w0, u1, v1, p1, w1, d1, stick, rest, fl
         rest = True
         changed = True
 
-    # ---- axial rest on the wear flats (or on the rock while stuck)
-    reverses = v0 != v1 and (v0 > 0.0 >= v1 or v0 < 0.0 <= v1)
+    # ---- axial rest on the wear flats (or on the rock while stuck); a bit that starts
+    # a step at U̇ = 0 outside rest (it just left rest, or stopped) and ends it moving
+    # up has reversed too
+    reverses = v0 != v1 and (v0 >= 0.0 >= v1 or v0 <= 0.0 <= v1)
+    if stops and not rest and d1 > 0.0:
+        drive, cap_fwd, cap_bwd, axial = _static_balance(par, t1, u1, p1, 0.0, d1, limits, stick)
+        frac = v0 / (v0 - v1) if v0 != v1 else 0.0
+        u1 = u0 + 0.5 * frac * dt * v0
+        v1 = 0.0
+        rest = axial >= 0.0 and (stick or axial <= limits[3])
+        changed = True
     # a step solved with the flats unloaded (it predicted U̇ < 0) that ends moving down
     # has crossed U̇ = 0 inside itself: with the flats loaded it would have stopped there
     unloaded_down = not flats_loaded and v0 >= 0.0 and v1 > 0.0
@@ -129,10 +140,18 @@ def resolve(par, limits, t1, u0, v0, p0, w0, u1, v1, p1, w1, d1, stick, rest, fl
             if d1 <= 0.0 or axial < 0.0 or (not stick and axial > limits[3]):
                 rest = False
                 changed = True
-        elif axial >= 0.0 and (stick or axial <= limits[3]):
-            frac = v0 / (v0 - v1)
-            u1 = u0 + 0.5 * frac * dt * v0
-            v1 = 0.0
-            rest = True
-            changed = True
+        else:
+            holds = axial >= 0.0 and (stick or axial <= limits[3])
+            # a reversal against the net force (downward beyond what the flats resist,
+            # the bit turning upward; or upward, the bit turning down) is the step's
+            # mean of its start and end accelerations carrying the sign of the start
+            # across U̇ = 0: the bit stops at the crossing and goes on from rest with
+            # the accelerations of its end state
+            against = (v1 < 0.0 and not stick and axial > limits[3]) or (v1 > 0.0 and axial < 0.0)
+            if holds or against:
+                frac = v0 / (v0 - v1)
+                u1 = u0 + 0.5 * frac * dt * v0
+                v1 = 0.0
+                rest = holds
+                changed = True
     return u1, v1, p1, w1, stick, rest, changed

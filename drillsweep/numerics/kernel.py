@@ -172,7 +172,7 @@ def _assemble(law, integrator, depth):
             t1 = (i + 1) * dt
             u0_, v0_, p0_, w0_ = pos[i], vel[i], ang[i], spd[i]
             # ---- the integrator's step, then the contact laws at its end
-            u1, v1, p1, w1, d1, j_new, lag, f_t, f_w, au1, ap1, branches, used = step(
+            u1, v1, p1, w1, d1, j_new, lag, f_t, f_w, au1, ap1, branches, used, stops = step(
                 par, lp, rows, phases, pos, vel, ang, spd, dep, surface, i, t1, j_lag,
                 lower_node, lower_old, stick, rest, max_iterations, cst, mem,
             )  # fmt: skip
@@ -194,6 +194,7 @@ def _assemble(law, integrator, depth):
                 stick,
                 rest,
                 branches[3] > 0.0 or not implicit,
+                stops,
             )
             # ---- the accelerations at the settled end of the step
             if changed or not implicit:

@@ -130,7 +130,8 @@ def make(law, depth):
         lower_old, stick, rest, max_iterations, cst, mem,
     ):  # fmt: skip
         """One step from step i: (U, U̇, Φ, Φ̇, d, lag index, t_n, f_t, f_w, Ü, Φ̈,
-        branches, force evaluations) at its end, before the contact logic."""
+        branches, force evaluations, whether the bit stops at U̇ = 0 inside the step) at
+        its end, before the contact logic."""
         (
             dt, n, half_dt, sixth_dt2, third_dt2, inv_jacobian_phi, inv_jacobian_u_free,
             inv_jacobian_u_cut, converged_u, converged_phi, _, _, move_limit,
@@ -181,7 +182,19 @@ def make(law, depth):
         u1, v1, p1, w1, d1, j_new, lag = 0.0, 0.0, 0.0, 0.0, 0.0, j_lag, 0.0
         au_new, ap_new = au1, ap1
         evaluations = 0
-        for iteration in range(max_iterations):
+        # the branches are chosen at the first candidate end state. A pass that ends
+        # against the wear flats' branch it was solved with (eq. 7's H(U̇): unloaded, yet
+        # the bit ends moving down; loaded, yet it rises from U̇ ≤ 0) is solved again
+        # with the other branch. If that contradicts its branch too, neither direction
+        # of motion is consistent: the bit stops at U̇ = 0 inside the step (Filippov's
+        # sliding on the switching surface), and the contact logic holds it there
+        # (``stops``), from the unloaded pass, which crosses U̇ = 0
+        resolved_again = False
+        stops = False
+        first_state = (0.0, 0.0, 0.0, 0.0, 0.0, j_lag, 0.0)
+        first_accelerations, first_branches = (0.0, 0.0), branches
+        iteration = 0
+        for _ in range(2 * max_iterations):
             u1, v1, p1, w1 = end_state(
                 u_base, v_base, p0_, p_turn, w_base, au1, ap1, sixth_dt2, half_dt
             )
@@ -189,6 +202,7 @@ def make(law, depth):
             if (
                 step_averaged
                 and iteration == 0
+                and not resolved_again
                 and abs(dd_a * shift) <= move_limit
                 and same_piece(par, p1, key_a)
             ):
@@ -200,7 +214,7 @@ def make(law, depth):
                     par, pos, vel, ang, spd, surface, i, t1, u1, v1, p1, w1, dt, j_lag,
                     lower_node, lower_old,
                 )  # fmt: skip
-            if iteration == 0:
+            if iteration == 0 and not resolved_again:
                 branches = switching(d1, v1, w1, stick, rest)
             weight, torque = forces(par, lp, t1, u1, d1, f_t, f_w, branches, stick, rest)
             au_new, ap_new = accelerations(par, t1, u1, v1, p1, w1, weight, torque, stick, rest)
@@ -217,15 +231,36 @@ def make(law, depth):
             # out, through the delayed look-up, are that much weaker); once it is below
             # the tolerance on the end velocities (relative to V0 and Ω0), the state is
             # rebuilt from the updated accelerations and accepted
-            if max(abs(step_u) * converged_u, abs(step_phi) * converged_phi) < 1.0:
+            iteration += 1
+            converged = max(abs(step_u) * converged_u, abs(step_phi) * converged_phi) < 1.0
+            if converged:
                 u1, v1, p1, w1 = end_state(
                     u_base, v_base, p0_, p_turn, w_base, au1, ap1, sixth_dt2, half_dt
                 )
                 au_new, ap_new = au1, ap1
-                break
+            if converged or iteration >= max_iterations:
+                unloaded_sinks = branches[3] == 0.0 and v1 > 0.0
+                loaded_rises = branches[3] != 0.0 and v0_ <= 0.0 and v1 < 0.0
+                if resolved_again:
+                    if loaded_rises:
+                        stops = True
+                        u1, v1, p1, w1, d1, j_new, lag = first_state
+                        (au_new, ap_new), branches = first_accelerations, first_branches
+                    elif unloaded_sinks:
+                        stops = True
+                    break
+                if rest or not d1 > 0.0 or not (unloaded_sinks or loaded_rises):
+                    break
+                first_state = (u1, v1, p1, w1, d1, j_new, lag)
+                first_accelerations, first_branches = (au_new, ap_new), branches
+                branches = switching(d1, v1, w1, stick, rest)
+                resolved_again = True
+                iteration = 0
         # without convergence (a step across a switch) the last evaluated state and its
         # accelerations are kept; the contact logic resolves the switch
-        return u1, v1, p1, w1, d1, j_new, lag, f_t, f_w, au_new, ap_new, branches, evaluations
+        return (
+            u1, v1, p1, w1, d1, j_new, lag, f_t, f_w, au_new, ap_new, branches, evaluations, stops
+        )  # fmt: skip
 
     return types.SimpleNamespace(
         NAME=NAME, IMPLICIT=True, setup=setup, start=start, step=step, remember=remember

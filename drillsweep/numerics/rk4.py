@@ -92,7 +92,7 @@ def make(law, depth):
             lower_old,
         )  # fmt: skip
         f_t, f_w = factors(lp, rows, phases, p1 - p0_, dep[i])
-        return u1, v1, p1, w1, d1, j_new, lag, f_t, f_w, 0.0, 0.0, (0.0, 0.0, 0.0, 0.0), 4
+        return u1, v1, p1, w1, d1, j_new, lag, f_t, f_w, 0.0, 0.0, (0.0, 0.0, 0.0, 0.0), 4, False
 
     return types.SimpleNamespace(
         NAME=NAME, IMPLICIT=False, setup=setup, start=start, step=step, remember=remember
