@@ -63,15 +63,19 @@ class ConvergenceReport:
     rel: float
     fraction_tol: float
     bands: dict = field(default_factory=dict)
+    chip_resolved: list | None = None  # ``chip_resolved_errors``, for the improved law
 
     def as_dict(self) -> dict:
-        return {
+        out = {
             "model": self.model,
             "steps_s": self.steps,
             "amplitude_tolerance_relative": self.rel,
             "fraction_tolerance_absolute": self.fraction_tol,
             "bands": self.bands,
         }
+        if self.chip_resolved is not None:
+            out["chip_resolved"] = self.chip_resolved
+        return out
 
     def __str__(self) -> str:
         lines = [
@@ -96,6 +100,13 @@ class ConvergenceReport:
                 f"  {name:18s} {band['cells']:5d} cells; labels changed per halving: "
                 f"{changes}; non-stationary cells within tolerance of the finest step "
                 f"({band['nonstationary_cells']} at the first step): {shares}"
+            )
+        for row in self.chip_resolved or ():
+            lines.append(
+                f"  chips resolved at ({row['omega0']:g}, {row['nu']:g}): amplitude errors "
+                f"{row['rotation_speed_amplitude_error_relative']:+.1%} (rotation speed), "
+                f"{row['depth_of_cut_amplitude_error_relative']:+.1%} (depth of cut); rest "
+                f"fraction {row['rest_fraction']:.3f} against {row['rest_fraction_reference']:.3f}"
             )
         return "\n".join(lines)
 
@@ -133,6 +144,37 @@ def compare(maps: list[xr.Dataset], model: str, rel: float = 0.03, fraction_tol:
             "within_tolerance_of_finest": shares,
         }
     return report
+
+
+# oscillating points of the improved model's band 2 <= ω0 < 3.74: with axial rest at
+# several feeds, and two small limit cycles next to the boundary
+CHIP_POINTS = ((2.2, 2.0), (2.5, 0.5), (3.0, 1.0), (3.6, 0.3), (3.6, 0.6), (3.7, 1.0), (3.7, 2.0))
+
+
+def chip_resolved_errors(dt: float, points=CHIP_POINTS, refinement: int = 64) -> list[dict]:
+    """The improved law at step ``dt`` (its default scheme) against its chips resolved.
+
+    The reference runs at dt / ``refinement`` with every row's exact step mean
+    (``resolved_chip_steps = 0``): some 50-600 steps per chip of the outer row, where
+    the maps' halvings still blend the fastest rows into their mean. Per point: the
+    relative error of both amplitudes and the difference of the rest fraction.
+    """
+    from .solver import simulate_point
+
+    rows = []
+    for omega0, nu in points:
+        _, coarse = simulate_point(omega0, nu, "improved", dt=dt, early_stop=False)
+        _, fine = simulate_point(omega0, nu, "improved", dt=dt / refinement,
+                                 resolved_chip_steps=0.0, early_stop=False)  # fmt: skip
+        row = {"omega0": omega0, "nu": nu, "reference_dt_s": dt / refinement}
+        for name in ("rotation_speed", "depth_of_cut"):
+            a = coarse[f"{name}_max"] - coarse[f"{name}_min"]
+            b = fine[f"{name}_max"] - fine[f"{name}_min"]
+            row[f"{name}_amplitude_error_relative"] = a / b - 1.0
+        row["rest_fraction"] = coarse["rest_fraction"]
+        row["rest_fraction_reference"] = fine["rest_fraction"]
+        rows.append(row)
+    return rows
 
 
 def write_report(reports: list[ConvergenceReport], path: Path) -> Path:

@@ -225,3 +225,27 @@ def test_the_kernels_depth_of_cut_moves_with_the_angle_as_its_derivatives_say(fo
             layout.P_NODES_PER_RAD
         ]
         assert not formulation.same_piece(par, step_over, key)
+
+
+def test_a_bit_stopped_inside_a_step_rests_by_the_balance_where_it_stopped():
+    # a step whose two passes (flats loaded and unloaded) both contradict their branch
+    # ends with the bit stopped at U̇ = 0 (``stops``); whether the flats hold it is
+    # decided at the position where it stopped, not at the step's end. Here the two
+    # differ across the holding limit W_f by 5 mN (as in a run of the improved model
+    # whose bit rotated backward at U̇ = 0): judged at different positions, the contact
+    # logic rested the bit on a reversal of zero length and its position became NaN
+    from drillsweep.numerics.contacts import resolve
+
+    par = np.zeros(layout.N_PAR)
+    par[layout.P_KA], par[layout.P_DT], par[layout.P_OMEGA0] = 7e5, 5e-4, 2.0
+    cutting, flats = 7275.0, 7776.0
+    u0, u1 = 0.0606971022, 0.0606970945  # where the bit stopped (at the start), the end
+    par[layout.P_W0] = cutting + flats + par[layout.P_KA] * 0.5 * (u0 + u1)
+    limits = (1e4, 1e3, cutting, flats)
+    # (t, u0, v0, φ0, Φ̇0, u1, v1, φ1, Φ̇1, d1, stick, rest, flats loaded, stops)
+    out = resolve(par, limits, 0.0, u0, 0.0, 1.0, -2.4, u1, 4.9e-5, 1.0, -2.4, 3e-3,
+                  False, False, False, True)  # fmt: skip
+    u, v, _, _, stick, rest, changed = out
+    axial = par[layout.P_W0] - par[layout.P_KA] * u - cutting
+    assert (u, v, stick, changed) == (u0, 0.0, False, True)
+    assert rest and 0.0 <= axial <= flats

@@ -9,7 +9,7 @@ configured step and at ``--halvings`` successive halvings of it (maps and tiles 
 import argparse
 from pathlib import Path
 
-from ..convergence import compare, write_report
+from ..convergence import chip_resolved_errors, compare, write_report
 from ..validation import check_integer, check_real
 
 
@@ -55,6 +55,9 @@ def main(argv=None) -> None:
                 )
             )
         report = compare(maps, model, rel=args.rel, fraction_tol=args.fractions)
+        if model == "improved" and not args.overrides:
+            print("improved: the default step against its chips resolved", flush=True)
+            report.chip_resolved = chip_resolved_errors(args.dt)
         print(report, flush=True)
         reports.append(report)
     from ..plots import plot_convergence

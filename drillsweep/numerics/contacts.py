@@ -118,11 +118,12 @@ def resolve(par, limits, t1, u0, v0, p0, w0, u1, v1, p1, w1, d1, stick, rest, fl
     # up has reversed too
     reverses = v0 != v1 and (v0 >= 0.0 >= v1 or v0 <= 0.0 <= v1)
     if stops and not rest and d1 > 0.0:
-        drive, cap_fwd, cap_bwd, axial = _static_balance(par, t1, u1, p1, 0.0, d1, limits, stick)
         frac = v0 / (v0 - v1) if v0 != v1 else 0.0
         u1 = u0 + 0.5 * frac * dt * v0
         v1 = 0.0
+        drive, cap_fwd, cap_bwd, axial = _static_balance(par, t1, u1, p1, 0.0, d1, limits, stick)
         rest = axial >= 0.0 and (stick or axial <= limits[3])
+        reverses = False  # the crossing is settled: the bit stopped at it
         changed = True
     # a step solved with the flats unloaded (it predicted U̇ < 0) that ends moving down
     # has crossed U̇ = 0 inside itself: with the flats loaded it would have stopped there
@@ -149,7 +150,7 @@ def resolve(par, limits, t1, u0, v0, p0, w0, u1, v1, p1, w1, d1, stick, rest, fl
             # the accelerations of its end state
             against = (v1 < 0.0 and not stick and axial > limits[3]) or (v1 > 0.0 and axial < 0.0)
             if holds or against:
-                frac = v0 / (v0 - v1)
+                frac = v0 / (v0 - v1)  # reverses: v0 != v1
                 u1 = u0 + 0.5 * frac * dt * v0
                 v1 = 0.0
                 rest = holds
