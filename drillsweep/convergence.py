@@ -102,11 +102,17 @@ class ConvergenceReport:
                 f"({band['nonstationary_cells']} at the first step): {shares}"
             )
         for row in self.chip_resolved or ():
+            errors = [
+                "-" if e is None else f"{e:+.1%}"
+                for e in (
+                    row["rotation_speed_amplitude_error_relative"],
+                    row["depth_of_cut_amplitude_error_relative"],
+                )
+            ]
             lines.append(
                 f"  chips resolved at ({row['omega0']:g}, {row['nu']:g}): amplitude errors "
-                f"{row['rotation_speed_amplitude_error_relative']:+.1%} (rotation speed), "
-                f"{row['depth_of_cut_amplitude_error_relative']:+.1%} (depth of cut); rest "
-                f"fraction {row['rest_fraction']:.3f} against {row['rest_fraction_reference']:.3f}"
+                f"{errors[0]} (rotation speed), {errors[1]} (depth of cut); rest fraction "
+                f"{row['rest_fraction']:.3f} against {row['rest_fraction_reference']:.3f}"
             )
         return "\n".join(lines)
 
@@ -170,7 +176,8 @@ def chip_resolved_errors(dt: float, points=CHIP_POINTS, refinement: int = 64) ->
         for name in ("rotation_speed", "depth_of_cut"):
             a = coarse[f"{name}_max"] - coarse[f"{name}_min"]
             b = fine[f"{name}_max"] - fine[f"{name}_min"]
-            row[f"{name}_amplitude_error_relative"] = a / b - 1.0
+            # None where the reference has no amplitude (it settled, or it failed)
+            row[f"{name}_amplitude_error_relative"] = a / b - 1.0 if b > 0 else None
         row["rest_fraction"] = coarse["rest_fraction"]
         row["rest_fraction_reference"] = fine["rest_fraction"]
         rows.append(row)

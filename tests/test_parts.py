@@ -242,9 +242,9 @@ def test_a_bit_stopped_inside_a_step_rests_by_the_balance_where_it_stopped():
     u0, u1 = 0.0606971022, 0.0606970945  # where the bit stopped (at the start), the end
     par[layout.P_W0] = cutting + flats + par[layout.P_KA] * 0.5 * (u0 + u1)
     limits = (1e4, 1e3, cutting, flats)
-    # (t, u0, v0, φ0, Φ̇0, u1, v1, φ1, Φ̇1, d1, stick, rest, flats loaded, stops)
+    # (t, u0, v0, φ0, Φ̇0, u1, v1, φ1, Φ̇1, d1, stick, rest, stops)
     out = resolve(par, limits, 0.0, u0, 0.0, 1.0, -2.4, u1, 4.9e-5, 1.0, -2.4, 3e-3,
-                  False, False, False, True)  # fmt: skip
+                  False, False, True)  # fmt: skip
     u, v, _, _, stick, rest, changed = out
     axial = par[layout.P_W0] - par[layout.P_KA] * u - cutting
     assert (u, v, stick, changed) == (u0, 0.0, False, True)

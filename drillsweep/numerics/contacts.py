@@ -81,14 +81,14 @@ def flats_share(par, limits, t, u, d):
 
 
 @njit(inline="always", error_model="numpy")
-def resolve(par, limits, t1, u0, v0, p0, w0, u1, v1, p1, w1, d1, stick, rest, flats_loaded, stops):
+def resolve(par, limits, t1, u0, v0, p0, w0, u1, v1, p1, w1, d1, stick, rest, stops):
     """Enter or leave stick and rest at the end of a step.
 
     ``limits`` = (forward torque capacity, backward, cutting weight, wear-flat weight
-    limit) at the end state; ``flats_loaded`` says whether the step was solved with the
-    wear flats carrying W_f (the integrator's branch, chosen at its predicted end);
-    ``stops`` that neither branch of the flats gives a motion consistent with it (the
-    integrator's step), so that the bit stops at the step's crossing of U̇ = 0.
+    limit) at the end state; ``stops`` says that neither branch of the wear flats gave
+    the integrator's step a motion consistent with it, so that the bit stops at the
+    step's crossing of U̇ = 0 (a step whose flats' branch contradicted its motion and
+    was solved again consistently comes here as an ordinary step).
     Returns (u1, v1, p1, w1, stick, rest, changed).
     """
     dt = par[P_DT]
@@ -114,8 +114,9 @@ def resolve(par, limits, t1, u0, v0, p0, w0, u1, v1, p1, w1, d1, stick, rest, fl
         changed = True
 
     # ---- axial rest on the wear flats (or on the rock while stuck); a bit that starts
-    # a step at U̇ = 0 outside rest (it just left rest, or stopped) and ends it moving
-    # up has reversed too
+    # a step at U̇ = 0 outside rest (it just left rest, or stopped) crosses U̇ = 0 too,
+    # whichever way it ends moving: it rests again if the flats hold it at the step's
+    # end (a chip's drop freed it only for part of the step), and goes on otherwise
     reverses = v0 != v1 and (v0 >= 0.0 >= v1 or v0 <= 0.0 <= v1)
     if stops and not rest and d1 > 0.0:
         frac = v0 / (v0 - v1) if v0 != v1 else 0.0
@@ -125,16 +126,6 @@ def resolve(par, limits, t1, u0, v0, p0, w0, u1, v1, p1, w1, d1, stick, rest, fl
         rest = axial >= 0.0 and (stick or axial <= limits[3])
         reverses = False  # the crossing is settled: the bit stopped at it
         changed = True
-    # a step solved with the flats unloaded (it predicted U̇ < 0) that ends moving down
-    # has crossed U̇ = 0 inside itself: with the flats loaded it would have stopped there
-    unloaded_down = not flats_loaded and v0 >= 0.0 and v1 > 0.0
-    if unloaded_down and not rest and d1 > 0.0:
-        drive, cap_fwd, cap_bwd, axial = _static_balance(par, t1, u1, p1, 0.0, d1, limits, stick)
-        if axial >= 0.0 and (stick or axial <= limits[3]):
-            u1 = u0 + 0.5 * dt * v0
-            v1 = 0.0
-            rest = True
-            changed = True
     if rest or (reverses and d1 > 0.0):
         drive, cap_fwd, cap_bwd, axial = _static_balance(par, t1, u1, p1, 0.0, d1, limits, stick)
         if rest:

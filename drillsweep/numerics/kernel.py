@@ -193,7 +193,6 @@ def _assemble(law, integrator, depth):
                 d1,
                 stick,
                 rest,
-                branches[3] > 0.0 or not implicit,
                 stops,
             )
             # ---- the accelerations at the settled end of the step

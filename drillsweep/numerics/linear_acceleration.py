@@ -185,7 +185,11 @@ def make(law, depth):
         # the branches are chosen at the first candidate end state. A pass that ends
         # against the wear flats' branch it was solved with (eq. 7's H(U̇): unloaded, yet
         # the bit ends moving down; loaded, yet it rises from U̇ ≤ 0) is solved again
-        # with the other branch. If that contradicts its branch too, neither direction
+        # with the branches of its end state: the flats' flipped, and any other whose
+        # condition changed across the pass. A loaded pass from U̇ > 0 that ends rising
+        # is a reversal inside the step, which the contact logic settles (it rests, or
+        # stops, or, pulled up, keeps W_f to the step's end: a first-order error at the
+        # event). If the second pass contradicts its branch too, neither direction
         # of motion is consistent: the bit stops at U̇ = 0 inside the step (Filippov's
         # sliding on the switching surface), and the contact logic holds it there
         # (``stops``), from the unloaded pass, which crosses U̇ = 0
