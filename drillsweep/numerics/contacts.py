@@ -68,6 +68,22 @@ def _static_balance(par, t, u, phi, v, d, limits, stick):
 
 
 @njit(inline="always", error_model="numpy")
+def _holds(axial, stick, limits):
+    """Whether the rock holds a bit at axial rest: the axial force without the wear-flat
+    term pushes down, by no more than W_f unless the bit is stuck (then the rock carries
+    any downward force)."""
+    return axial >= 0.0 and (stick or axial <= limits[3])
+
+
+@njit(inline="always", error_model="numpy")
+def _at_crossing(x0, rate0, rate1, dt):
+    """Where x stands when its rate, linear over the step, crosses zero from ``rate0``
+    to ``rate1`` (a rate that starts at zero crosses at the start)."""
+    frac = rate0 / (rate0 - rate1) if rate0 != rate1 else 0.0
+    return x0 + 0.5 * frac * dt * rate0
+
+
+@njit(inline="always", error_model="numpy")
 def flats_share(par, limits, t, u, d):
     """α: the share of W_f that the wear flats carry to hold a bit at axial rest.
 
@@ -103,8 +119,7 @@ def resolve(par, limits, t1, u0, v0, p0, w0, u1, v1, p1, w1, d1, stick, rest, st
                 stick = False
                 changed = True
         elif -cap_bwd <= drive <= cap_fwd:
-            frac = w0 / (w0 - w1)
-            p1 = p0 + 0.5 * frac * dt * w0
+            p1 = _at_crossing(p0, w0, w1, dt)
             w1 = 0.0
             stick = True
             changed = True
@@ -119,21 +134,20 @@ def resolve(par, limits, t1, u0, v0, p0, w0, u1, v1, p1, w1, d1, stick, rest, st
     # end (a chip's drop freed it only for part of the step), and goes on otherwise
     reverses = v0 != v1 and (v0 >= 0.0 >= v1 or v0 <= 0.0 <= v1)
     if stops and not rest and d1 > 0.0:
-        frac = v0 / (v0 - v1) if v0 != v1 else 0.0
-        u1 = u0 + 0.5 * frac * dt * v0
+        u1 = _at_crossing(u0, v0, v1, dt)
         v1 = 0.0
         drive, cap_fwd, cap_bwd, axial = _static_balance(par, t1, u1, p1, 0.0, d1, limits, stick)
-        rest = axial >= 0.0 and (stick or axial <= limits[3])
+        rest = _holds(axial, stick, limits)
         reverses = False  # the crossing is settled: the bit stopped at it
         changed = True
     if rest or (reverses and d1 > 0.0):
         drive, cap_fwd, cap_bwd, axial = _static_balance(par, t1, u1, p1, 0.0, d1, limits, stick)
         if rest:
-            if d1 <= 0.0 or axial < 0.0 or (not stick and axial > limits[3]):
+            if d1 <= 0.0 or not _holds(axial, stick, limits):
                 rest = False
                 changed = True
         else:
-            holds = axial >= 0.0 and (stick or axial <= limits[3])
+            holds = _holds(axial, stick, limits)
             # a reversal against the net force (downward beyond what the flats resist,
             # the bit turning upward; or upward, the bit turning down) is the step's
             # mean of its start and end accelerations carrying the sign of the start
@@ -141,8 +155,7 @@ def resolve(par, limits, t1, u0, v0, p0, w0, u1, v1, p1, w1, d1, stick, rest, st
             # the accelerations of its end state
             against = (v1 < 0.0 and not stick and axial > limits[3]) or (v1 > 0.0 and axial < 0.0)
             if holds or against:
-                frac = v0 / (v0 - v1)  # reverses: v0 != v1
-                u1 = u0 + 0.5 * frac * dt * v0
+                u1 = _at_crossing(u0, v0, v1, dt)
                 v1 = 0.0
                 rest = holds
                 changed = True
