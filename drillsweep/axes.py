@@ -74,6 +74,7 @@ OPTION_UNITS = {
     "model.n_rows": ("1", "number of cutter rows K"),
     "model.crushing_angle": ("deg", "rock crushing angle ψ"),
     "model.sawtooth_peak": ("1", "peak of the sawtooth S of eq. 17"),
+    "model.chip_cutoff": ("Hz", "chip rate above which a cutter row acts by its mean force"),
     "model.resolved_chip_steps": ("1", "steps per chip from which a cutter row is not blended"),
     "solver.dt": ("s", "time step"),
     "solver.duration": ("s", "length of a run"),

@@ -11,7 +11,13 @@ those it calls stable. Per band the report gives
 * among the cells that are not stationary at both the configured step and the finest,
   the share whose amplitudes (rotation speed, depth of cut) agree within ``rel`` of the
   finest step's, relatively, and whose time fractions (stick, rest, bounce) agree within
-  ``fraction_tol``, absolutely (fractions of the window).
+  ``fraction_tol``, absolutely (fractions of the window);
+* given a map at the configured step with the kick perturbed (as the label check
+  perturbs it), which of those cells' metrics the model determines: those that the
+  perturbation moves by no more than the same tolerances. Where it moves them further
+  (a chaotic motion, or one that changes its mind late in the run) the window's
+  amplitudes are not a property of the cell, and no step can be expected to reproduce
+  them; the share within tolerance is then also given over the determined cells alone.
 
 ``python -m drillsweep convergence`` runs it (``cli/convergence.py``).
 """
@@ -63,6 +69,7 @@ class ConvergenceReport:
     rel: float
     fraction_tol: float
     bands: dict = field(default_factory=dict)
+    overall: dict = field(default_factory=dict)  # the same over the whole map
     chip_resolved: list | None = None  # ``chip_resolved_errors``, for the improved law
 
     def as_dict(self) -> dict:
@@ -72,6 +79,7 @@ class ConvergenceReport:
             "amplitude_tolerance_relative": self.rel,
             "fraction_tolerance_absolute": self.fraction_tol,
             "bands": self.bands,
+            "overall": self.overall,
         }
         if self.chip_resolved is not None:
             out["chip_resolved"] = self.chip_resolved
@@ -100,6 +108,18 @@ class ConvergenceReport:
                 f"  {name:18s} {band['cells']:5d} cells; labels changed per halving: "
                 f"{changes}; non-stationary cells within tolerance of the finest step "
                 f"({band['nonstationary_cells']} at the first step): {shares}"
+                + _determined_text(band)
+            )
+        if self.overall:
+            lines.append(
+                f"  {'whole map':18s} {self.overall['cells']:5d} cells; non-stationary cells "
+                "within tolerance of the finest step "
+                f"({self.overall['nonstationary_cells']}): "
+                + ", ".join(
+                    "-" if s is None else f"{s:.1%}"
+                    for s in self.overall["within_tolerance_of_finest"]
+                )
+                + _determined_text(self.overall)
             )
         for row in self.chip_resolved or ():
             errors = [
@@ -117,12 +137,61 @@ class ConvergenceReport:
         return "\n".join(lines)
 
 
-def compare(maps: list[xr.Dataset], model: str, rel: float = 0.03, fraction_tol: float = 0.03):
-    """The report for ``maps`` of one model, coarsest step first."""
+def _determined_text(band: dict) -> str:
+    if band.get("metrics_determined") is None:
+        return ""
+    shares = ", ".join(
+        "-" if s is None else f"{s:.1%}"
+        for s in band["within_tolerance_of_finest_where_determined"]
+    )
+    return f"; {band['metrics_determined']} with metrics determined, of which within: {shares}"
+
+
+def _shares(maps, fine, cells, rel, fraction_tol):
+    """Per map but the finest: the share of ``cells`` whose metrics agree with ``fine``."""
+    return [  # None: no such cell
+        float(np.mean(agreement(m, fine, rel, fraction_tol)[cells])) if cells.any() else None
+        for m in maps[:-1]
+    ]
+
+
+def compare(
+    maps: list[xr.Dataset],
+    model: str,
+    rel: float = 0.03,
+    fraction_tol: float = 0.03,
+    perturbed: xr.Dataset | None = None,
+):
+    """The report for ``maps`` of one model, coarsest step first.
+
+    ``perturbed``: the first map's sweep with the kick perturbed, which says in which
+    cells the model determines the metrics (the module docstring), or None.
+    """
     steps = [float(m.attrs["solver_dt"]) for m in maps]
     fine = maps[-1]
     stationary = LABEL_CODES["stationary"]
     report = ConvergenceReport(model, steps, rel, fraction_tol)
+    moving_anywhere = (maps[0].label.values != stationary) & (fine.label.values != stationary)
+    decided = None
+    if perturbed is not None:
+        decided = agreement(maps[0], perturbed, rel, fraction_tol)
+
+    def determined_part(cells):
+        if decided is None:
+            return {}
+        return {
+            "metrics_determined": int((cells & decided).sum()),
+            "within_tolerance_of_finest_where_determined": _shares(
+                maps, fine, cells & decided, rel, fraction_tol
+            ),
+        }
+
+    report.overall = {
+        "cells": int(moving_anywhere.size),
+        "nonstationary_cells": int(moving_anywhere.sum()),
+        "within_tolerance_of_finest": _shares(maps, fine, moving_anywhere, rel, fraction_tol),
+        **determined_part(moving_anywhere),
+    }
     for name, mask in bands(maps[0]).items():
         changes = [
             float(np.mean(a.label.values[mask] != b.label.values[mask])) if mask.any() else 0.0
@@ -137,17 +206,14 @@ def compare(maps: list[xr.Dataset], model: str, rel: float = 0.03, fraction_tol:
                 else None
                 for a, b in zip(maps[:-1], maps[1:], strict=True)
             ]
-        moving = mask & (maps[0].label.values != stationary) & (fine.label.values != stationary)
-        shares = [  # None: no cell of the band moves at both steps
-            float(np.mean(agreement(m, fine, rel, fraction_tol)[moving])) if moving.any() else None
-            for m in maps[:-1]
-        ]
+        moving = mask & moving_anywhere
         report.bands[name] = {
             "cells": int(mask.sum()),
             "nonstationary_cells": int(moving.sum()),
             "label_change_per_halving": changes,
             "determined_label_change_per_halving": determined_changes,
-            "within_tolerance_of_finest": shares,
+            "within_tolerance_of_finest": _shares(maps, fine, moving, rel, fraction_tol),
+            **determined_part(moving),
         }
     return report
 
@@ -158,12 +224,13 @@ CHIP_POINTS = ((2.2, 2.0), (2.5, 0.5), (3.0, 1.0), (3.6, 0.3), (3.6, 0.6), (3.7,
 
 
 def chip_resolved_errors(dt: float, points=CHIP_POINTS, refinement: int = 64) -> list[dict]:
-    """The improved law at step ``dt`` (its default scheme) against its chips resolved.
+    """The improved law at step ``dt`` (its default model) against its full sawtooth.
 
     The reference runs at dt / ``refinement`` with every row's exact step mean
-    (``resolved_chip_steps = 0``): some 50-600 steps per chip of the outer row, where
-    the maps' halvings still blend the fastest rows into their mean. Per point: the
-    relative error of both amplitudes and the difference of the rest fraction.
+    (``chip_cutoff = resolved_chip_steps = 0``): some 50-600 steps per chip of the outer
+    row. What it measures is what the default's cutoff leaves out (rows breaking chips
+    faster than ``chip_cutoff`` act by their mean force), not a step's error. Per
+    point: the relative error of both amplitudes and the difference of the rest fraction.
     """
     from .solver import simulate_point
 
@@ -171,7 +238,8 @@ def chip_resolved_errors(dt: float, points=CHIP_POINTS, refinement: int = 64) ->
     for omega0, nu in points:
         _, coarse = simulate_point(omega0, nu, "improved", dt=dt, early_stop=False)
         _, fine = simulate_point(omega0, nu, "improved", dt=dt / refinement,
-                                 resolved_chip_steps=0.0, early_stop=False)  # fmt: skip
+                                 resolved_chip_steps=0.0, chip_cutoff=0.0,
+                                 early_stop=False)  # fmt: skip
         row = {"omega0": omega0, "nu": nu, "reference_dt_s": dt / refinement}
         for name in ("rotation_speed", "depth_of_cut"):
             a = coarse[f"{name}_max"] - coarse[f"{name}_min"]

@@ -228,7 +228,8 @@ def _plane_row(axes, maps: dict) -> None:
 
 def plot_convergence(reports: list[dict], path=None):
     """Per model and band: the share of non-stationary cells within tolerance of the
-    finest step, and the share of cells whose label changes, against the step.
+    finest step (dashed: of those whose metrics the model determines, where the report
+    says), and the share of cells whose label changes, against the step.
 
     ``reports`` are ``ConvergenceReport.as_dict()`` values (``results/convergence.json``).
     """
@@ -240,7 +241,16 @@ def plot_convergence(reports: list[dict], path=None):
         top, bottom = axes[0, column], axes[1, column]
         for name, band in report["bands"].items():
             shares = [np.nan if s is None else 100 * s for s in band["within_tolerance_of_finest"]]
-            top.semilogx(steps_ms[:-1], shares, "o-", label=name)
+            (line,) = top.semilogx(steps_ms[:-1], shares, "o-", label=name)
+            if band.get("within_tolerance_of_finest_where_determined") is not None:
+                determined = [
+                    np.nan if s is None else 100 * s
+                    for s in band["within_tolerance_of_finest_where_determined"]
+                ]
+                top.semilogx(
+                    steps_ms[:-1], determined, "s--", color=line.get_color(), markersize=4,
+                    label=f"{name}, metrics determined",
+                )  # fmt: skip
             bottom.semilogx(
                 steps_ms[:-1], 100 * np.array(band["label_change_per_halving"]), "o-", label=name
             )

@@ -219,7 +219,7 @@ class Simulator:
         self.law = law or OriginalLaw()
         self.options = options or SolverOptions()
         n = self.options.n_steps + 1
-        self._law_par, self._rows = self.law.kernel_parameters(self.drillstring)
+        self._law_par, self._rows = self.law.kernel_parameters(self.drillstring, self.options.dt)
         self._phases = np.zeros((2, self._rows.shape[1]))  # phases, scratch
         self._pos, self._vel, self._ang, self._spd, self._dep, self._wob, self._tob = (
             np.empty(n) for _ in range(7)

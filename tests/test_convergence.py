@@ -49,3 +49,24 @@ def test_bands_label_changes_and_agreement_are_counted_per_cell():
     assert bands["linearly stable"]["within_tolerance_of_finest"] == [None]
     assert report.steps == [1e-3, 5e-4]
     assert "linearly unstable" in str(report)
+
+
+def test_cells_whose_metrics_a_perturbed_kick_moves_are_reported_apart():
+    osc = LABEL_CODES["oscillating"]
+    labels = np.full((2, 4), osc)
+    fine = _map(5e-4, labels, np.ones((2, 4)), np.full((2, 4), 0.3))
+    amplitude = [[1.0, 1.05, 1.0, 1.0], [1.0, 1.0, 1.06, 1.0]]  # two cells 5-6 % off
+    coarse = _map(1e-3, labels, amplitude, np.full((2, 4), 0.3))
+    # the perturbed kick moves one of them (and one good cell) by more than 3 %
+    kicked = _map(1e-3, labels, [[1.0, 1.2, 1.0, 1.0], [1.0, 1.0, 1.06, 0.9]], np.full((2, 4), 0.3))
+    report = compare([coarse, fine], "toy", rel=0.03, fraction_tol=0.03, perturbed=kicked)
+    overall = report.overall
+    assert overall["nonstationary_cells"] == 8
+    assert overall["within_tolerance_of_finest"] == [pytest.approx(6 / 8)]
+    assert overall["metrics_determined"] == 6
+    # of the six determined cells one, (5, 1), is 6 % off
+    assert overall["within_tolerance_of_finest_where_determined"] == [pytest.approx(5 / 6)]
+    unstable = report.bands["linearly unstable"]
+    assert unstable["metrics_determined"] == 3  # (3, 0.5) moved by the kick
+    assert "metrics determined" in str(report)
+    assert "metrics_determined" not in compare([coarse, fine], "toy").overall

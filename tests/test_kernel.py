@@ -540,7 +540,8 @@ def test_fast_cutter_rows_leave_no_alias_in_a_linearly_stable_cell(point):
     # more than the stationary tolerance for the whole run at dt = 1 ms; blending the
     # rows whose chips take few steps into their mean removes it, as halving the step does
     assert rightmost_root(*point, law=ImprovedLaw()).real < 0
-    label, metrics = simulate_point(*point, "improved", resolved_chip_steps=0.0)
+    exact = {"resolved_chip_steps": 0.0, "chip_cutoff": 0.0}
+    label, metrics = simulate_point(*point, "improved", **exact)
     assert label == "oscillating"
     assert metrics["deviation_second_half"] > 1e-3
     assert metrics["deviation_second_half"] == pytest.approx(
@@ -548,5 +549,25 @@ def test_fast_cutter_rows_leave_no_alias_in_a_linearly_stable_cell(point):
     )
     label, metrics = simulate_point(*point, "improved")
     assert label == "stationary" and metrics["deviation_second_half"] < 1e-3
-    label, metrics = simulate_point(*point, "improved", dt=5e-4, resolved_chip_steps=0.0)
+    label, metrics = simulate_point(*point, "improved", dt=5e-4, **exact)
     assert label == "stationary"
+
+
+def test_the_improved_law_at_the_default_step_is_its_own_answer_at_an_eighth_of_it():
+    # an oscillating cell of the stick band where the bit rests on its wear flats for
+    # 60 % of the window: the rows whose chips break slower than the cutoff keep their
+    # sawtooth, and 1 ms resolves each of their chips with 62 steps or more. A cutoff of
+    # 62.5 Hz keeps rows that 1 ms resolves with 16 steps per chip, and the amplitude of
+    # the rotation speed then moves by 5 % from dt to dt/8 (docs/model.md, reading 3)
+    def amplitude_and_rest(dt, **options):
+        _, metrics = simulate_point(1.085, 0.839, "improved", dt=dt, **options)
+        return metrics["rotation_speed_max"] - metrics["rotation_speed_min"], metrics[
+            "rest_fraction"
+        ]
+
+    coarse, fine = amplitude_and_rest(1e-3), amplitude_and_rest(1.25e-4)
+    assert coarse[1] > 0.5
+    assert coarse[0] == pytest.approx(fine[0], rel=0.01)
+    assert coarse[1] == pytest.approx(fine[1], abs=0.01)
+    coarse, fine = (amplitude_and_rest(dt, chip_cutoff=62.5) for dt in (1e-3, 1.25e-4))
+    assert abs(coarse[0] / fine[0] - 1.0) > 0.03

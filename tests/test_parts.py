@@ -19,11 +19,13 @@ from drillsweep.numerics.surface import init_surface, surface_at
 ROWS = ImprovedLaw().row_tables(DrillString())
 
 
-def cutting_factors(phases, turned, depth, peak, parts=improved.SAWTOOTH_PARTS, resolved=0.0):
+def cutting_factors(
+    phases, turned, depth, peak, parts=improved.SAWTOOTH_PARTS, resolved=0.0, cutoff=0.0, dt=1e-3
+):
     """The improved law's factors, through its kernel function, for a sawtooth peak
-    (by default every row's exact step mean: ``resolved_chip_steps = 0``)."""
-    law = ImprovedLaw(sawtooth_peak=peak, resolved_chip_steps=resolved)
-    lp, rows = law.kernel_parameters(DrillString())
+    (by default every row's exact step mean: ``chip_cutoff = resolved_chip_steps = 0``)."""
+    law = ImprovedLaw(sawtooth_peak=peak, resolved_chip_steps=resolved, chip_cutoff=cutoff)
+    lp, rows = law.kernel_parameters(DrillString(), dt)
     return parts.factors(lp, rows, phases, turned, depth)
 
 
@@ -86,6 +88,28 @@ def test_rows_whose_chips_take_few_steps_are_blended_into_their_mean(resolved):
         assert torque == pytest.approx(np.dot(ROWS[0], means), rel=1e-12)
         assert weight_factor == pytest.approx(np.dot(ROWS[1], means), rel=1e-12)
     assert seen == {"exact", "blend", "mean"}
+
+
+@pytest.mark.parametrize("dt", [2e-3, 1e-3, 2.5e-4, 3.125e-5])
+def test_rows_breaking_chips_faster_than_the_cutoff_act_by_their_mean_at_any_step(dt):
+    # the bit turns at 10 rad/s, so that the rows break chips at 10 / (Δα_k / d) per
+    # second; a row's weight toward S's mean is clamp(f / f_c − 1, 0, 1) for its chip
+    # rate f and the cutoff f_c, the same at every step (as long as the step's own guard,
+    # resolved_chip_steps, is weaker): the model does not change as the step shrinks
+    rng = np.random.default_rng(5)
+    phases = np.zeros((2, ROWS.shape[1]))
+    phases[0] = rng.random(ROWS.shape[1])
+    speed, depth = 10.0, 2e-4
+    rates = speed / depth * ROWS[3]  # chips per second, row by row
+    cutoff = float(np.sqrt(rates[0] * rates[-1]))  # rows on both sides of it
+    weight = np.clip(rates / cutoff - 1.0, 0.0, 1.0)
+    assert weight.min() == 0.0 and weight.max() == 1.0
+    turned = speed * dt
+    exact = np.array([_chip_by_chip_mean(p, a) for p, a in zip(phases[0], rates * dt, strict=True)])
+    means = exact + weight * (0.5 - exact)
+    torque, weight_factor = cutting_factors(phases, turned, depth, 1.0, cutoff=cutoff, dt=dt)
+    assert torque == pytest.approx(np.dot(ROWS[0], means), rel=1e-12)
+    assert weight_factor == pytest.approx(np.dot(ROWS[1], means), rel=1e-12)
 
 
 def test_a_step_that_does_not_turn_forward_takes_the_sawtooth_at_its_start():

@@ -1,8 +1,9 @@
 """``drillsweep convergence``: maps at dt, dt/2, ... and how far their answers move.
 
 Sweeps each model's map on a grid of ``--n`` × ``--n`` points of the default plane at the
-configured step and at ``--halvings`` successive halvings of it (maps and tiles under
-``--maps``, resumed as any sweep), then writes the comparison per band of the plane
+configured step and at ``--halvings`` successive halvings of it, and once more at the
+configured step with the kick perturbed as the label check perturbs it (maps and tiles
+under ``--maps``, resumed as any sweep), then writes the comparison per band of the plane
 (``drillsweep/convergence.py``) to ``--output`` and prints it.
 """
 
@@ -14,6 +15,7 @@ from ..validation import check_integer, check_real
 
 
 def main(argv=None) -> None:
+    from ..config import compose_config
     from ..sweep import sweep_map
 
     parser = argparse.ArgumentParser(prog="drillsweep convergence", description=__doc__)
@@ -54,7 +56,26 @@ def main(argv=None) -> None:
                     progress=True,
                 )
             )
-        report = compare(maps, model, rel=args.rel, fraction_tol=args.fractions)
+        # the first map with its kick perturbed as the label check perturbs it: which
+        # cells' metrics the model itself determines
+        check = compose_config(f"model={model}", *args.overrides).check
+        kick = float(maps[0].attrs["solver_kick"]) * (1.0 + float(check.kick_perturbation))
+        print(f"{model}: sweeping at dt = {args.dt * 1e3:g} ms with the kick {kick!r}", flush=True)
+        perturbed = sweep_map(
+            f"model={model}",
+            f"grid.n_omega0={args.n}",
+            f"grid.n_nu={args.n}",
+            f"solver.dt={args.dt!r}",
+            *args.overrides,
+            f"solver.kick={kick!r}",
+            f"output.path={maps_dir / f'{model}_dt0_kicked.nc'}",
+            f"output.run_dir={maps_dir / 'runs'}",
+            "check.labels=off",
+            progress=True,
+        )
+        report = compare(
+            maps, model, rel=args.rel, fraction_tol=args.fractions, perturbed=perturbed
+        )
         if model == "improved" and not args.overrides:
             print("improved: the default step against its chips resolved", flush=True)
             report.chip_resolved = chip_resolved_errors(args.dt)

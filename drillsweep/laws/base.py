@@ -3,9 +3,9 @@
 A law is a frozen dataclass (its fields are its options, validated on construction and
 mirrored by its config group ``conf/model/<name>.yaml``) that owns everything about it:
 
-* ``kernel_parameters(drillstring)``: its constants for the kernel, a float array
-  whose layout the law's own kernel functions read, and its per-row table (shape
-  (7, K); a law without rows returns a (7, 1) table it never reads);
+* ``kernel_parameters(drillstring, dt)``: its constants for the kernel at step ``dt``
+  [s], a float array whose layout the law's own kernel functions read, and its per-row
+  table (shape (7, K); a law without rows returns a (7, 1) table it never reads);
 * ``parts``: a namespace of numba functions the kernel is assembled from (below);
 * ``stationary(drillstring, rotation_speed, feed_velocity)``: its stationary state;
 * ``feed_from_weight_on_bit``: the inverse of its weight-on-bit relation (eq. 10);
@@ -132,7 +132,9 @@ class BitRockLaw:
         """Which compiled kernel the law needs: laws that differ only in values share one."""
         return self.name
 
-    def kernel_parameters(self, drillstring: DrillString) -> tuple[np.ndarray, np.ndarray]:
+    def kernel_parameters(
+        self, drillstring: DrillString, dt: float
+    ) -> tuple[np.ndarray, np.ndarray]:
         raise NotImplementedError
 
     def stationary(

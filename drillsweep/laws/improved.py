@@ -20,12 +20,19 @@ That average is a box filter, which passes a sawtooth's harmonics attenuated onl
 1/m²: a row whose chips take a few steps or less still leaves an alias, and one that
 falls near a lightly damped mode of the string (the regenerative mode near half the
 blade-passing frequency) holds a deviation of 1-5e-3 d0 in cells that the linear
-theory calls stable, and that at half the step decay (docs/reproduction.md). A row
-whose chips pass in fewer than ``resolved_chip_steps`` steps therefore contributes a
-blend of its step average and S's mean over a chip (``factors``), all mean from half
-that many steps per chip: at 1 ms and the default 16, typically every row but the
-innermost. The blend vanishes as the step shrinks, so the limit is the same model;
-``resolved_chip_steps = 0`` keeps every row's exact step average.
+theory calls stable (docs/reproduction.md).
+
+Reading of the paper (docs/model.md, reading 3): a row whose chips break faster than
+``chip_cutoff`` f_c (16 Hz, four times the string's fastest mode, the regenerative one
+near 4 Hz) acts by its mean force, the string being too slow to follow its chips: its
+factor is a blend of the step average and S's mean over a chip, weighted by
+clamp(f / f_c − 1, 0, 1) for f chips per second, all mean from 2 f_c. The cutoff is a
+rate, not a number of steps, so the model is the same at every step and a map
+converges as the step shrinks; at 1 ms the rows it keeps get 62 steps per chip or more.
+``resolved_chip_steps`` R adds the same blend for rows whose chips take fewer than R
+steps, a guard that only steps coarser than 1 / (R f_c) feel; ``chip_cutoff = 0`` and
+``resolved_chip_steps = 0`` keep every row's exact step average, the full sawtooth of
+eq. 17, whose answer needs steps of 15-60 µs (``drillsweep convergence``).
 
 Stationary state (docs/model.md, reading 7): in uniform drilling every row's phase
 advances uniformly, so each S_ck averages to half its peak and the mean cutting forces
@@ -114,10 +121,10 @@ def _row_parts(integral, value, step_averaged, step_mean):
         is below 1e-12 chips in some row (the factor is then S at the start).
 
         Row k advances by A_k = (turned / d) · rows[3, k] chips, and its mean S is its
-        integral divided by A_k. A row whose chips pass in fewer steps than the law's
-        ``resolved_chip_steps`` R contributes a blend of that mean and S's mean over a
-        chip, weighted by clamp(R A_k − 1, 0, 1): its exact step average from R steps
-        per chip on, S's mean from R/2 steps per chip and faster (the module docstring).
+        integral divided by A_k. A row contributes a blend of that mean and S's mean over
+        a chip, weighted by clamp(R A_k − 1, 0, 1) for the law's ``blend_rate`` R (1 / (f_c
+        dt) for the chip cutoff f_c): its exact step average from R steps per chip on,
+        S's mean from R/2 steps per chip and faster (the module docstring).
         The torque factor Σ_k rows[0, k] · mean_k is therefore
         (d / turned) · Σ_k rows[4, k] · (2 × integral_k): one reciprocal for all rows.
         The integrals are computed in a loop of their own, with no sum carried from row
@@ -199,6 +206,7 @@ class ImprovedLaw(BitRockLaw):
     sawtooth_peak: float = 1.0  # peak of S_ck [1]; 2 keeps the mean cutting force
     sawtooth: str = "sawtooth"  # "unity": S ≡ 1, for the invariant check
     stationary_state: str = "mean_force"  # or "eq2": the original law's (earlier versions)
+    chip_cutoff: float = 16.0  # chip rate above which a row acts by its mean force [Hz]
     resolved_chip_steps: float = 16.0  # steps per chip from which a row is not blended [1]
 
     name = "improved"
@@ -217,6 +225,7 @@ class ImprovedLaw(BitRockLaw):
         check_real("model.sawtooth_peak", self.sawtooth_peak, lower=0.0, lower_open=True)
         check_choice("model.sawtooth", self.sawtooth, SAWTOOTH_SHAPES)
         check_choice("model.stationary_state", self.stationary_state, STATIONARY_STATES)
+        check_real("model.chip_cutoff", self.chip_cutoff, lower=0.0, unit="Hz")
         check_real("model.resolved_chip_steps", self.resolved_chip_steps, lower=0.0, upper=1e6)
 
     @property
@@ -263,10 +272,22 @@ class ImprovedLaw(BitRockLaw):
         tables[6] = tables[3].min()
         return tables
 
-    def kernel_parameters(self, drillstring: DrillString):
+    def blend_rate(self, dt: float) -> float:
+        """R of ``factors``: a row advancing A chips per step takes clamp(R A − 1, 0, 1) of
+        S's mean in place of its step average.
+
+        The cutoff f_c asks for R = 1 / (f_c dt), under which the weight is
+        clamp(f / f_c − 1, 0, 1) for a row breaking f = A / dt chips per second, whatever
+        the step; ``resolved_chip_steps`` asks for at least its own value, which only
+        steps coarser than 1 / (f_c resolved_chip_steps) feel (3.9 ms by default).
+        """
+        by_cutoff = 1.0 / (self.chip_cutoff * dt) if self.chip_cutoff > 0.0 else 0.0
+        return max(by_cutoff, self.resolved_chip_steps)
+
+    def kernel_parameters(self, drillstring: DrillString, dt: float):
         lp = original.law_parameters(drillstring, N_LAW_PAR)
         lp[L_PEAK] = self.sawtooth_peak
-        lp[L_RESOLVED] = self.resolved_chip_steps
+        lp[L_RESOLVED] = self.blend_rate(dt)
         return lp, self.row_tables(drillstring)
 
     def stationary(self, drillstring: DrillString, rotation_speed: float, feed_velocity: float):

@@ -126,7 +126,7 @@ class OriginalLaw(BitRockLaw):
     name = "original"
     parts = PARTS
 
-    def kernel_parameters(self, drillstring: DrillString):
+    def kernel_parameters(self, drillstring: DrillString, dt: float):
         return law_parameters(drillstring), np.zeros((7, 1))
 
     def stationary(self, drillstring: DrillString, rotation_speed: float, feed_velocity: float):
