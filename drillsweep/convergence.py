@@ -172,17 +172,17 @@ def compare(
     stationary = LABEL_CODES["stationary"]
     report = ConvergenceReport(model, steps, rel, fraction_tol)
     moving_anywhere = (maps[0].label.values != stationary) & (fine.label.values != stationary)
-    decided = None
+    settled = None  # the cells whose metrics the perturbed kick leaves within tolerance
     if perturbed is not None:
-        decided = agreement(maps[0], perturbed, rel, fraction_tol)
+        settled = agreement(maps[0], perturbed, rel, fraction_tol)
 
     def determined_part(cells):
-        if decided is None:
+        if settled is None:
             return {}
         return {
-            "metrics_determined": int((cells & decided).sum()),
+            "metrics_determined": int((cells & settled).sum()),
             "within_tolerance_of_finest_where_determined": _shares(
-                maps, fine, cells & decided, rel, fraction_tol
+                maps, fine, cells & settled, rel, fraction_tol
             ),
         }
 

@@ -59,6 +59,8 @@ def test_cells_whose_metrics_a_perturbed_kick_moves_are_reported_apart():
     coarse = _map(1e-3, labels, amplitude, np.full((2, 4), 0.3))
     # the perturbed kick moves one of them (and one good cell) by more than 3 %
     kicked = _map(1e-3, labels, [[1.0, 1.2, 1.0, 1.0], [1.0, 1.0, 1.06, 0.9]], np.full((2, 4), 0.3))
+    # a label flag that says otherwise (every label undetermined) must not enter here
+    coarse["determined"] = (("nu", "omega0"), np.zeros((2, 4), np.int8))
     report = compare([coarse, fine], "toy", rel=0.03, fraction_tol=0.03, perturbed=kicked)
     overall = report.overall
     assert overall["nonstationary_cells"] == 8
@@ -68,5 +70,6 @@ def test_cells_whose_metrics_a_perturbed_kick_moves_are_reported_apart():
     assert overall["within_tolerance_of_finest_where_determined"] == [pytest.approx(5 / 6)]
     unstable = report.bands["linearly unstable"]
     assert unstable["metrics_determined"] == 3  # (3, 0.5) moved by the kick
+    assert sum(band["metrics_determined"] for band in report.bands.values()) == 6
     assert "metrics determined" in str(report)
     assert "metrics_determined" not in compare([coarse, fine], "toy").overall
