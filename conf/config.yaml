@@ -15,10 +15,14 @@ defaults:
 
 # the determined flag of every cell: the same label at dt/2 and with the kick changed by
 # kick_perturbation (relative)? all: check every cell; candidates: only the cells whose
-# label could change (drillsweep/checks.py); off: no flag
+# label could change (drillsweep/checks.py); off: no flag. A cell that does not settle
+# must also keep its amplitudes (relative) and stick, rest and bounce fractions (of the
+# window) within the tolerances below
 check:
   labels: candidates
   kick_perturbation: 1.0e-6
+  amplitude_tolerance: 0.03
+  fraction_tolerance: 0.03
 
 output:
   path: results/sweep/map_${model.name}.nc   # the NetCDF map written at the end

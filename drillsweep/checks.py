@@ -1,11 +1,19 @@
 """Which labels the numerics decide: the per-cell ``determined`` flag of a map.
 
-A cell's label is **determined** when the same label comes out with the step halved and
-with the initial kick changed by a tiny relative amount (``check.kick_perturbation``,
-1e-6 by default), both far below anything the model's inputs are known to. Where it
-does not, two motions of the model compete for that cell and which one a run reaches is
-decided by the numerics, not by the model: the map flags the cell instead of reporting
-its label as a fact.
+A cell's label is **determined** when its motion comes out again with the step halved
+and with the initial kick changed by a tiny relative amount (``check.kick_perturbation``,
+1e-6 by default), both far below anything the model's inputs are known to: the same
+label and, for a cell that does not settle, the same motion, its amplitudes (rotation
+speed, depth of cut) within ``check.amplitude_tolerance`` relatively and its stick, rest
+and bounce fractions within ``check.fraction_tolerance`` of the window (``same_motion``,
+the rule ``drillsweep convergence`` compares steps by). Where it does not, the numerics
+pick the motion, not the model: two motions compete for the cell, or the run wanders
+(in the stick band the stick fraction of one cell came out 0.16 at 1 ms and 0.013 at
+0.5 ms under the same label), and the map flags the cell instead of reporting its label
+as a fact. A label check alone let such cells through: on a 60 × 60 map of the original
+model, 4 % of the stick band's cells whose label it called determined changed their
+label at a further halving of the step, none of those the motion check calls so
+(docs/reproduction.md).
 
 The check costs two more runs per checked cell. ``check.labels = all`` checks every
 cell (``make paper``); ``candidates`` (the default) checks only the cells whose label
@@ -27,8 +35,15 @@ full check calls undetermined; ``docs/reproduction.md`` gives the count on Fig. 
 
 import numpy as np
 
-from .labels import BIT_BOUNCE, DECAY_CEILING, FAILED, STICK_SLIP, STICK_SLIP_AND_BIT_BOUNCE
-from .outputs import METRIC_INDEX
+from .labels import (
+    BIT_BOUNCE,
+    DECAY_CEILING,
+    FAILED,
+    STATIONARY,
+    STICK_SLIP,
+    STICK_SLIP_AND_BIT_BOUNCE,
+)
+from .outputs import HALF_RANGES, METRIC_INDEX, RENAMED
 
 CHECK_MODES = ("candidates", "all", "off")
 # codes of the map's ``determined`` variable
@@ -89,19 +104,76 @@ def candidates(
     return np.flatnonzero(could_change)
 
 
-def determination(labels: np.ndarray, rechecks: list[np.ndarray], checked: np.ndarray):
-    """The ``determined`` codes (P,) int8: checked cells whose label every recheck gives
-    again are DETERMINED, the other checked ones UNDETERMINED, unchecked ones PRESUMED."""
+AMPLITUDES = ("rotation_speed_amplitude", "depth_of_cut_amplitude")
+FRACTIONS = ("stick_fraction", "rest_fraction", "bounce_fraction")
+AMPLITUDE_TOLERANCE = 0.03  # relative
+FRACTION_TOLERANCE = 0.03  # of the window
+
+
+def same_motion(a, b, rel: float = AMPLITUDE_TOLERANCE, fraction_tol: float = FRACTION_TOLERANCE):
+    """Per cell: whether two runs' amplitudes agree within ``rel`` of ``b``'s and their
+    stick, rest and bounce fractions within ``fraction_tol``.
+
+    ``a`` and ``b`` map the names of ``AMPLITUDES`` and ``FRACTIONS`` (the map's
+    variables) to arrays of one shape; ``motion_variables`` makes them of metrics.
+    """
+    ok = np.ones(np.shape(a[AMPLITUDES[0]]), bool)
+    with np.errstate(invalid="ignore"):
+        for name in AMPLITUDES:
+            ok &= np.abs(a[name] - b[name]) <= rel * np.abs(b[name])
+        for name in FRACTIONS:
+            ok &= np.abs(a[name] - b[name]) <= fraction_tol
+    return ok
+
+
+def motion_variables(metrics: np.ndarray) -> dict:
+    """The variables ``same_motion`` compares, from metrics (P, N_METRICS)."""
+    metrics = np.asarray(metrics)
+    out = {}
+    for name, high, low, *_ in HALF_RANGES:
+        out[name] = 0.5 * (metrics[:, METRIC_INDEX[high]] - metrics[:, METRIC_INDEX[low]])
+    for name in FRACTIONS:
+        out[name] = metrics[:, METRIC_INDEX[RENAMED[name][0] if name in RENAMED else name]]
+    return out
+
+
+def determination(
+    labels: np.ndarray,
+    rechecks: list[np.ndarray],
+    checked: np.ndarray,
+    metrics: np.ndarray | None = None,
+    recheck_metrics: list[np.ndarray] | None = None,
+    rel: float = AMPLITUDE_TOLERANCE,
+    fraction_tol: float = FRACTION_TOLERANCE,
+):
+    """The ``determined`` codes (P,) int8: checked cells whose motion every recheck gives
+    again are DETERMINED, the other checked ones UNDETERMINED, unchecked ones PRESUMED.
+
+    ``rechecks`` are the reruns' labels (P,); with ``metrics`` (P, N_METRICS) of the first
+    runs and ``recheck_metrics`` of the reruns, a cell that is not stationary must also
+    keep its motion (``same_motion``), else its label alone.
+    """
     labels = np.asarray(labels)
     codes = np.full(labels.size, PRESUMED, dtype=np.int8)
     same = np.ones(checked.size, bool)
     for again in rechecks:
         same &= np.asarray(again)[checked] == labels[checked]
+    if metrics is not None:
+        first = motion_variables(np.asarray(metrics)[checked])
+        settled = labels[checked] == STATIONARY
+        for again in recheck_metrics:
+            rerun = motion_variables(np.asarray(again)[checked])
+            same &= settled | same_motion(first, rerun, rel, fraction_tol)
     codes[checked] = np.where(same, DETERMINED, UNDETERMINED)
     return codes
 
 
-def flag_attributes(mode: str, perturbation: float) -> dict:
+def flag_attributes(
+    mode: str,
+    perturbation: float,
+    rel: float = AMPLITUDE_TOLERANCE,
+    fraction_tol: float = FRACTION_TOLERANCE,
+) -> dict:
     """CF flag attributes of the map's ``determined`` variable."""
     return {
         "long_name": "whether the numerics decide the cell's label",
@@ -109,8 +181,10 @@ def flag_attributes(mode: str, perturbation: float) -> dict:
         "flag_meanings": " ".join(DETERMINED_NAMES),
         "comment": (
             "determined: the same label at dt/2 and with the kick changed by a relative "
-            f"{perturbation:g}; undetermined: not; presumed_determined: not checked, far "
-            f"from every threshold of the classifier (check.labels = {mode}; "
+            f"{perturbation:g}, and where the cell does not settle the same amplitudes "
+            f"(within {rel:g} relatively) and stick, rest and bounce fractions (within "
+            f"{fraction_tol:g} of the window); undetermined: not; presumed_determined: not "
+            f"checked, far from every threshold of the classifier (check.labels = {mode}; "
             "drillsweep/checks.py)"
         ),
     }

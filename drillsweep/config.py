@@ -94,6 +94,8 @@ class CheckConfig:
 
     labels: str = "candidates"  # all | candidates | off
     kick_perturbation: float = 1.0e-6  # relative change of the kick in the second run
+    amplitude_tolerance: float = 0.03  # how far the reruns' amplitudes may move (relative)
+    fraction_tolerance: float = 0.03  # and their stick, rest and bounce fractions
 
 
 @dataclass

@@ -29,11 +29,9 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .checks import UNDETERMINED
+from .checks import AMPLITUDES, FRACTIONS, UNDETERMINED, same_motion
 from .outputs import LABEL_CODES
 
-AMPLITUDES = ("rotation_speed_amplitude", "depth_of_cut_amplitude")
-FRACTIONS = ("stick_fraction", "rest_fraction", "bounce_fraction")
 STICK_BAND = 2.0  # ω0 below which stick-slip and coexisting motions compete
 
 
@@ -50,14 +48,12 @@ def bands(stability_map: xr.Dataset) -> dict[str, np.ndarray]:
 
 
 def agreement(coarse: xr.Dataset, fine: xr.Dataset, rel: float, fraction_tol: float):
-    """Per cell: whether amplitudes and fractions of ``coarse`` agree with ``fine``."""
-    ok = np.ones(coarse.label.shape, bool)
-    for name in AMPLITUDES:
-        a, b = coarse[name].values, fine[name].values
-        ok &= np.abs(a - b) <= rel * np.abs(b)
-    for name in FRACTIONS:
-        ok &= np.abs(coarse[name].values - fine[name].values) <= fraction_tol
-    return ok
+    """Per cell: whether amplitudes and fractions of ``coarse`` agree with ``fine``
+    (``checks.same_motion``, the rule by which the label check calls a motion kept)."""
+    names = (*AMPLITUDES, *FRACTIONS)
+    return same_motion(
+        {n: coarse[n].values for n in names}, {n: fine[n].values for n in names}, rel, fraction_tol
+    )
 
 
 @dataclass

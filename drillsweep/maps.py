@@ -94,7 +94,12 @@ def build_map(spec, merged: dict, determined: np.ndarray | None = None) -> xr.Da
         data["determined"] = (
             dims,
             np.asarray(determined, np.int8).reshape(shape),
-            flag_attributes(spec.check, spec.kick_perturbation),
+            flag_attributes(
+                spec.check,
+                spec.kick_perturbation,
+                spec.amplitude_tolerance,
+                spec.fraction_tolerance,
+            ),
         )
     for name, top, bottom, units, long_name in HALF_RANGES:
         half_range = 0.5 * (_metric(m, top, shape) - _metric(m, bottom, shape))

@@ -140,6 +140,8 @@ class SweepSpec:
     config_yaml: str = ""
     check: str = "candidates"  # which labels are checked (checks.CHECK_MODES)
     kick_perturbation: float = 1e-6
+    amplitude_tolerance: float = 0.03  # how far a rerun's motion may move (checks.py)
+    fraction_tolerance: float = 0.03
     # (solver option, factor) applied to every slice after its axes' values: the label
     # check's reruns (dt/2, a perturbed kick), whatever the axes set
     solver_factors: tuple = ()
@@ -322,6 +324,12 @@ def sweep_spec(cfg: DictConfig) -> SweepSpec:
         upper=1e-3,
         lower_open=True,
     )
+    amplitude_tolerance = check_real(
+        "check.amplitude_tolerance", checking["amplitude_tolerance"], lower=0.0, upper=1.0
+    )
+    fraction_tolerance = check_real(
+        "check.fraction_tolerance", checking["fraction_tolerance"], lower=0.0, upper=1.0
+    )
     spec = SweepSpec(
         physics=Physics(drillstring, law, solver),
         plane=plane,
@@ -336,6 +344,8 @@ def sweep_spec(cfg: DictConfig) -> SweepSpec:
         config_yaml=OmegaConf.to_yaml(cfg, resolve=True),
         check=check_mode,
         kick_perturbation=perturbation,
+        amplitude_tolerance=amplitude_tolerance,
+        fraction_tolerance=fraction_tolerance,
     )
     _check_slices(spec, n_jobs if parallel["backend"] == "loky" else 1)
     _warn_of_ignored_settings(physics.solver for physics in spec.slices)
@@ -813,11 +823,20 @@ def check_labels(spec: SweepSpec, merged: dict) -> np.ndarray | None:
             )
             picked.append(rule + part.start)
         checked = np.concatenate(picked)
-    rechecks = []
+    rechecks, recheck_metrics = [], []
     for recheck in check_specs(spec):
         saved, _ = execute(recheck, only=checked)
         rechecks.append(label_points(recheck, saved))
-    codes = determination(labels, rechecks, checked)
+        recheck_metrics.append(saved["metrics"])
+    codes = determination(
+        labels,
+        rechecks,
+        checked,
+        merged["metrics"],
+        recheck_metrics,
+        spec.amplitude_tolerance,
+        spec.fraction_tolerance,
+    )
     if spec.progress:
         print(
             f"label check: {checked.size} of {spec.n_points} cells rerun at dt/2 and with "

@@ -22,6 +22,38 @@ def test_determination_compares_every_recheck_with_the_first_run():
     assert codes.tolist() == [DETERMINED, UNDETERMINED, UNDETERMINED, PRESUMED, PRESUMED]
 
 
+def _metrics(stick, half_range, rest=0.0):
+    metrics = np.zeros((len(stick), N_METRICS))
+    metrics[:, METRIC_INDEX["stick_fraction"]] = stick
+    metrics[:, METRIC_INDEX["rest_fraction"]] = rest
+    metrics[:, METRIC_INDEX["rotation_speed_max"]] = half_range
+    metrics[:, METRIC_INDEX["rotation_speed_min"]] = -np.asarray(half_range)
+    metrics[:, METRIC_INDEX["depth_of_cut_max"]] = 1.0
+    return metrics
+
+
+def test_a_moving_cell_is_determined_only_where_the_reruns_keep_its_motion():
+    # four cells of one label each time: stick-slip whose stick fraction the rerun moves
+    # from 0.16 to 0.013 (as at (0.695, 0.839) between 1 ms and 0.5 ms), stick-slip whose
+    # amplitude moves by 5 %, stick-slip kept within the tolerances, and a stationary
+    # cell, whose tiny deviations are not compared
+    labels = np.array([2, 2, 2, 0])
+    first = _metrics([0.16, 0.2, 0.2, 0.0], [1.0, 1.0, 1.0, 1e-6])
+    rerun = _metrics([0.013, 0.2, 0.21, 0.0], [1.0, 1.05, 1.02, 2e-6])
+    checked = np.arange(4)
+    codes = determination(labels, [labels], checked, first, [rerun])
+    assert codes.tolist() == [UNDETERMINED, UNDETERMINED, DETERMINED, DETERMINED]
+    # the labels alone would call every cell determined
+    assert determination(labels, [labels], checked).tolist() == [DETERMINED] * 4
+    # the rest fraction counts as well: kept, the third cell is determined; moved, not
+    kept = _metrics([0.16, 0.2, 0.2, 0.0], [1.0, 1.0, 1.0, 1e-6], rest=0.02)
+    moved = _metrics([0.16, 0.2, 0.2, 0.0], [1.0, 1.0, 1.0, 1e-6], rest=0.1)
+    codes = determination(labels, [labels], checked, first, [kept])
+    assert codes.tolist() == [DETERMINED] * 4
+    codes = determination(labels, [labels], checked, first, [moved])
+    assert codes.tolist() == [UNDETERMINED, UNDETERMINED, UNDETERMINED, DETERMINED]
+
+
 def test_candidates_are_the_cells_near_a_threshold_or_another_label():
     shape = (1, 5)
     labels = np.array([0, 0, 0, 1, 1])
