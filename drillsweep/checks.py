@@ -19,7 +19,8 @@ The check costs two more runs per checked cell. ``check.labels = all`` checks ev
 cell (``make paper``); ``candidates`` (the default) checks only the cells whose label
 could change, by a rule on the first run's own metrics (``candidates``):
 
-* the label involves stick, bounce or a failure (the band where motions coexist);
+* the label involves stick, bounce or a failure, or the cell lies in the stick band
+  (ω0 < 2), where motions coexist;
 * a neighbour of the cell has another label (the boundaries);
 * the second-half deviation lies within a factor of ten of a threshold the classifier
   compares it with: the stationary tolerance, or the ceiling below which a resolved
@@ -60,6 +61,10 @@ MARGIN = 10.0  # how far from a threshold of the classifier a cell must lie to b
 # rule skipped 9 of the 1 316 cells of the Fig. 5 maps that the full check calls
 # undetermined (oscillating cells at ω0 < 2.2 reaching 0.11-0.29 d0), at 0.3 none
 CONTACT_MARGIN = 0.3
+# ω0 below which stick-slip and coexisting motions compete: every cell there is checked.
+# With the motion check, 38 oscillating cells of the improved Fig. 5 map lay there with no
+# other label beside them and no margin met; 3 of them (at ω0 < 1) were undetermined
+STICK_BAND = 2.0
 
 
 def has_other_neighbour(labels: np.ndarray) -> np.ndarray:
@@ -79,11 +84,13 @@ def candidates(
     rotation_speed: np.ndarray,
     stationary_tolerance: float,
     decay_ceiling: float = DECAY_CEILING,
+    omega0: np.ndarray | None = None,
 ) -> np.ndarray:
     """Flat indices of the cells whose label could change (module docstring).
 
     ``labels`` (P,) and ``metrics`` (P, N_METRICS) of the first runs over the grid of
-    ``shape`` (C order); ``rotation_speed`` (P,) is each cell's Ω0 [rad/s].
+    ``shape`` (C order); ``rotation_speed`` (P,) is each cell's Ω0 [rad/s], ``omega0``
+    (P,) its dimensionless ω0 (None: no cell is taken for lying in the stick band).
     """
     labels = np.asarray(labels)
     with np.errstate(invalid="ignore"):
@@ -93,8 +100,10 @@ def candidates(
             near_tolerance |= (deviation >= threshold / MARGIN) & (deviation <= threshold * MARGIN)
         grazing = metrics[:, _DEPTH_MIN] < CONTACT_MARGIN * metrics[:, _D0]
         stopping = metrics[:, _SPEED_MIN] < rotation_speed / MARGIN
+    in_stick_band = np.zeros(labels.shape, bool) if omega0 is None else omega0 < STICK_BAND
     could_change = (
         np.isin(labels, _MOVING)
+        | in_stick_band
         | has_other_neighbour(labels.reshape(shape)).ravel()
         | near_tolerance
         | grazing

@@ -29,10 +29,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .checks import AMPLITUDES, FRACTIONS, UNDETERMINED, same_motion
+from .checks import AMPLITUDES, FRACTIONS, STICK_BAND, UNDETERMINED, same_motion
 from .outputs import LABEL_CODES
-
-STICK_BAND = 2.0  # ω0 below which stick-slip and coexisting motions compete
 
 
 def bands(stability_map: xr.Dataset) -> dict[str, np.ndarray]:

@@ -812,7 +812,8 @@ def check_labels(spec: SweepSpec, merged: dict) -> np.ndarray | None:
         picked = []
         for index, physics in enumerate(spec.slices):
             part = spec.slice_part(index)
-            rotation_speed, _ = to_dimensional(*spec.slice_points(index), physics.drillstring)
+            omega0, nu = spec.slice_points(index)
+            rotation_speed, _ = to_dimensional(omega0, nu, physics.drillstring)
             rule = candidates(
                 labels[part],
                 merged["metrics"][part],
@@ -820,6 +821,7 @@ def check_labels(spec: SweepSpec, merged: dict) -> np.ndarray | None:
                 rotation_speed,
                 physics.solver.stationary_tolerance,
                 physics.solver.decay_ceiling,
+                omega0,
             )
             picked.append(rule + part.start)
         checked = np.concatenate(picked)

@@ -68,6 +68,11 @@ def test_candidates_are_the_cells_near_a_threshold_or_another_label():
     assert 4 in candidates(labels, metrics, shape, np.full(5, 10.0), 1e-3)
     metrics[0, METRIC_INDEX["deviation_second_half"]] = 0.2  # near the decay ceiling, 5 %
     assert 0 in candidates(labels, metrics, shape, np.full(5, 10.0), 1e-3)
+    # cell 4 far from every margin again: in the stick band (ω0 < 2) it is checked anyway
+    metrics[4, METRIC_INDEX["depth_of_cut_min"]] = 1.0
+    omega0 = np.array([6.0, 6.0, 6.0, 6.0, 1.5])
+    assert 4 not in candidates(labels, metrics, shape, np.full(5, 10.0), 1e-3, omega0=omega0 + 1)
+    assert 4 in candidates(labels, metrics, shape, np.full(5, 10.0), 1e-3, omega0=omega0)
 
 
 def test_the_cells_the_check_skips_are_determined_in_the_full_check(tmp_path):
@@ -90,3 +95,7 @@ def test_check_settings_are_validated_by_name(composer):
         sweep_spec(composer(*FAST, "check.labels=some"))
     with pytest.raises(ParameterError, match="check.kick_perturbation"):
         sweep_spec(composer(*FAST, "check.kick_perturbation=0.5"))
+    with pytest.raises(ParameterError, match="check.amplitude_tolerance"):
+        sweep_spec(composer(*FAST, "check.amplitude_tolerance=-0.1"))
+    with pytest.raises(ParameterError, match="check.fraction_tolerance"):
+        sweep_spec(composer(*FAST, "check.fraction_tolerance=2"))
