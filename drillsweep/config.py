@@ -75,6 +75,7 @@ class GridConfig:
     rotary_speed_min: float = 20.0  # [rpm]
     rotary_speed_max: float = 300.0  # [rpm]
     n_rotary_speed: int = 29
+    refine: int = 0  # levels of adaptive refinement (refine.py); 0: every point simulated
 
 
 @dataclass

@@ -60,24 +60,37 @@ def label_points(spec, merged: dict) -> np.ndarray:
     return labels
 
 
-def build_map(spec, merged: dict, determined: np.ndarray | None = None) -> xr.Dataset:
+def build_map(
+    spec,
+    merged: dict,
+    determined: np.ndarray | None = None,
+    labels: np.ndarray | None = None,
+    simulated: np.ndarray | None = None,
+) -> xr.Dataset:
     """Assemble the Dataset of a finished sweep from its merged tile arrays.
 
     Its dims are the sweep's (``spec.dims``: the parameter axes, then the plane's rows
     and columns). ``determined`` (P,) holds the codes of ``checks.determination``;
     without it the map has no ``determined`` variable (a sweep with ``check.labels = off``).
+    ``labels`` and ``simulated`` (P,) come from adaptive refinement (``refine.py``): every
+    cell's label, and which cells were simulated; the others' metrics are NaN, and the
+    map's ``inferred`` variable marks them.
     """
     from . import __version__
 
     shape = spec.shape
     m = merged["metrics"]
     dims = spec.dims
+    if labels is None:
+        labels = label_points(spec, merged)
+    else:
+        m = np.where(simulated[:, None], m, np.nan)
 
     def var(values, units, long_name):
         return (dims, values, {"units": units, "long_name": long_name})
 
     data = {
-        "label": (dims, label_points(spec, merged).reshape(shape), cf_attributes()),
+        "label": (dims, np.asarray(labels, np.int8).reshape(shape), cf_attributes()),
         "status": (
             dims,
             merged["statuses"].reshape(shape).astype(np.int8),
@@ -100,6 +113,19 @@ def build_map(spec, merged: dict, determined: np.ndarray | None = None) -> xr.Da
                 spec.amplitude_tolerance,
                 spec.fraction_tolerance,
             ),
+        )
+    if simulated is not None:
+        data["inferred"] = (
+            dims,
+            (~np.asarray(simulated, bool)).astype(np.int8).reshape(shape),
+            {
+                "long_name": "whether the cell's label was inferred instead of simulated",
+                "flag_values": np.array([0, 1], np.int8),
+                "flag_meanings": "simulated inferred",
+                "comment": f"adaptive refinement, grid.refine = {spec.refine} "
+                "(drillsweep/refine.py): an inferred cell takes the common label of the "
+                "simulated corners around it; its metrics are NaN",
+            },
         )
     for name, top, bottom, units, long_name in HALF_RANGES:
         half_range = 0.5 * (_metric(m, top, shape) - _metric(m, bottom, shape))
@@ -216,6 +242,9 @@ def summarize(stability_map: xr.Dataset) -> str:
                 f"{name} {int((flags == code).sum())}" for code, name in enumerate(flag_names)
             )
         )
+    if "inferred" in ds:
+        inferred = int(ds["inferred"].values.sum())
+        lines.append(f"  inferred by refinement: {inferred} of {total} cells (not simulated)")
     two_d = ds["label"].ndim == 2 and min(ds["label"].shape) > 1
     curves = stationary_boundary(ds) if two_d else []
     if curves:

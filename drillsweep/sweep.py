@@ -139,6 +139,7 @@ class SweepSpec:
     run_root: Path = Path("results/runs")
     config_yaml: str = ""
     check: str = "candidates"  # which labels are checked (checks.CHECK_MODES)
+    refine: int = 0  # levels of adaptive refinement of the plane (refine.py); 0: none
     kick_perturbation: float = 1e-6
     amplitude_tolerance: float = 0.03  # how far a rerun's motion may move (checks.py)
     fraction_tolerance: float = 0.03
@@ -297,7 +298,9 @@ def sweep_spec(cfg: DictConfig) -> SweepSpec:
     model = section(cfg, "model")
     law = make_law(model.pop("name"), **model)
     solver = SolverOptions(**section(cfg, "solver"))
-    plane = plane_axes(section(cfg, "grid"))
+    grid = section(cfg, "grid")
+    plane = plane_axes(grid)
+    refine = check_integer("grid.refine", grid.get("refine", 0), lower=0, upper=16)
     configured = {"drillstring": section(cfg, "drillstring"), "model": model}
     configured["solver"] = section(cfg, "solver")
     axes = parameter_axes(section(cfg, "axes"), configured, type(law))
@@ -346,6 +349,7 @@ def sweep_spec(cfg: DictConfig) -> SweepSpec:
         kick_perturbation=perturbation,
         amplitude_tolerance=amplitude_tolerance,
         fraction_tolerance=fraction_tolerance,
+        refine=refine,
     )
     _check_slices(spec, n_jobs if parallel["backend"] == "loky" else 1)
     _warn_of_ignored_settings(physics.solver for physics in spec.slices)
@@ -488,14 +492,18 @@ class SweepSummary:
     wall_seconds: float
     kernel_seconds: float  # summed over workers
     label_counts: dict
+    inferred_points: int = 0  # labelled by adaptive refinement without a run
 
     def __str__(self) -> str:
         counts = ", ".join(f"{name} {count}" for name, count in self.label_counts.items())
         rate = self.computed_points / self.wall_seconds if self.wall_seconds > 0 else 0.0
+        inferred = (
+            f", {self.inferred_points} inferred by refinement" if self.inferred_points else ""
+        )
         return (
             f"{self.computed_points} points computed ({rate:.1f} points/s, "
-            f"{self.computed_tiles} tiles), {self.reused_points} reused from saved tiles; "
-            f"labels: {counts}"
+            f"{self.computed_tiles} tiles), {self.reused_points} reused from saved tiles"
+            f"{inferred}; labels: {counts}"
         )
 
 
@@ -768,8 +776,13 @@ def run(cfg: DictConfig, *, on_tile: Callable[[int], None] | None = None, spec=N
     from .storage import write_dataset
 
     spec = spec or sweep_spec(cfg)
-    merged, summary = execute(spec, on_tile=on_tile)
-    stability_map = build_map(spec, merged, check_labels(spec, merged))
+    if spec.refine:
+        merged, summary, labels, simulated = execute_refined(spec, on_tile=on_tile)
+        determined = check_labels(spec, merged, labels, simulated)
+        stability_map = build_map(spec, merged, determined, labels, simulated)
+    else:
+        merged, summary = execute(spec, on_tile=on_tile)
+        stability_map = build_map(spec, merged, check_labels(spec, merged))
     try:
         write_dataset(stability_map, spec.output_path)
     except OSError as error:
@@ -779,6 +792,40 @@ def run(cfg: DictConfig, *, on_tile: Callable[[int], None] | None = None, spec=N
             "recomputed)"
         ) from error
     return stability_map, summary, spec
+
+
+def execute_refined(spec: SweepSpec, *, on_tile: Callable[[int], None] | None = None):
+    """``execute`` for ``grid.refine = K``: simulate the cells ``refine.refine`` asks for.
+
+    Returns the merged tile arrays, a summary over all rounds, the labels of every cell
+    (P,) (simulated or inferred) and the mask (P,) of the simulated ones.
+    """
+    from .maps import label_points
+    from .refine import refine
+
+    start = time.perf_counter()
+    rounds = []
+
+    def compute(flat):
+        saved, summary = execute(spec, on_tile=on_tile, only=flat)
+        rounds.append((saved, summary))
+        return label_points(spec, saved)[flat]
+
+    n_slices = spec.n_points // spec.plane_size
+    labels, simulated = refine(n_slices, spec.plane_shape, spec.refine, compute)
+    labels, simulated = labels.ravel(), simulated.ravel()
+    merged = rounds[-1][0]
+    counts = np.bincount(labels.astype(np.int64), minlength=len(LABEL_NAMES))
+    summary = SweepSummary(
+        computed_points=sum(r[1].computed_points for r in rounds),
+        reused_points=sum(r[1].reused_points for r in rounds),
+        computed_tiles=sum(r[1].computed_tiles for r in rounds),
+        wall_seconds=time.perf_counter() - start,
+        kernel_seconds=sum(r[1].kernel_seconds for r in rounds),
+        label_counts={name: int(c) for name, c in zip(LABEL_NAMES, counts, strict=True)},
+        inferred_points=int((~simulated).sum()),
+    )
+    return merged, summary, labels, simulated
 
 
 def check_specs(spec: SweepSpec) -> tuple[SweepSpec, SweepSpec]:
@@ -799,13 +846,19 @@ def check_specs(spec: SweepSpec) -> tuple[SweepSpec, SweepSpec]:
     )
 
 
-def check_labels(spec: SweepSpec, merged: dict) -> np.ndarray | None:
-    """The ``determined`` codes of the grid (``checks.py``), or None when not checked."""
+def check_labels(spec: SweepSpec, merged: dict, labels=None, simulated=None):
+    """The ``determined`` codes of the grid (``checks.py``), or None when not checked.
+
+    ``labels`` (P,): every cell's label where some were inferred (``execute_refined``),
+    whose ``simulated`` mask (P,) limits the check to the simulated cells; an inferred
+    cell is ``presumed_determined``, as a cell the candidates rule skips.
+    """
     if spec.check == "off":
         return None
     from .maps import label_points
 
-    labels = label_points(spec, merged)
+    if labels is None:
+        labels = label_points(spec, merged)
     if spec.check == "all":
         checked = np.arange(spec.n_points)
     else:  # the rule looks at each slice's plane on its own
@@ -825,6 +878,8 @@ def check_labels(spec: SweepSpec, merged: dict) -> np.ndarray | None:
             )
             picked.append(rule + part.start)
         checked = np.concatenate(picked)
+    if simulated is not None:
+        checked = checked[simulated[checked]]
     rechecks, recheck_metrics = [], []
     for recheck in check_specs(spec):
         saved, _ = execute(recheck, only=checked)

@@ -1,0 +1,89 @@
+"""Adaptive refinement (``grid.refine``): which cells it simulates, and the maps it makes."""
+
+import numpy as np
+import pytest
+from conftest import FAST, outputs
+
+from drillsweep import ParameterError
+from drillsweep.refine import lattice, refine
+from drillsweep.sweep import run, sweep_spec
+
+
+def _lookup(truth, calls=None):
+    def compute(flat):
+        if calls is not None:
+            calls.append(flat)
+        return truth.ravel()[flat]
+
+    return compute
+
+
+def test_the_rectangles_whose_corners_differ_are_refined_with_their_neighbours():
+    # 17 x 17 cells, two levels: the lattice of every 4th row and column first. Only the
+    # corner (0, 16) has another label, so at the first level the rectangle rows 0-4,
+    # columns 12-16 is refined, and with it its neighbours (rows 0-8, columns 8-16);
+    # at the second, the rectangle rows 0-2, columns 14-16 and its neighbours (rows 0-4,
+    # columns 12-16). Nothing else is simulated, and every other cell is inferred 0.
+    truth = np.zeros((1, 17, 17), np.int8)
+    truth[0, 0, 16] = 1
+    labels, simulated = refine(1, (17, 17), 2, _lookup(truth))
+    expected = np.zeros((17, 17), bool)
+    expected[np.ix_(lattice(17, 4), lattice(17, 4))] = True
+    expected[np.ix_(np.arange(0, 9, 2), np.arange(8, 17, 2))] = True
+    expected[0:5, 12:17] = True
+    np.testing.assert_array_equal(simulated[0], expected)
+    np.testing.assert_array_equal(labels, truth)
+
+
+def test_a_boundary_and_an_island_wider_than_the_coarse_lattice_come_out_exactly():
+    rows, cols = 200, 200
+    r, c = np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij")
+    truth = np.zeros((2, rows, cols), np.int8)
+    truth[0] = c > 120 + 10 * np.sin(r / 15)  # a wavy boundary
+    truth[0][(r - 50) ** 2 + (c - 40) ** 2 < 15**2] = 2  # an island 30 cells across
+    truth[1] = np.where(c < 30, (7 * r + 13 * c) % 3, 1)  # a band of mixed labels
+    calls = []
+    labels, simulated = refine(2, (rows, cols), 3, _lookup(truth, calls))
+    np.testing.assert_array_equal(labels, truth)
+    assert simulated.mean() < 0.15  # the boundary, the island's rim and the mixed band
+    assert simulated[1][:, :30].all()  # the mixed band is simulated whole
+    flat = np.concatenate(calls)
+    assert np.unique(flat).size == flat.size  # no cell is simulated twice
+    # an island narrower than the coarse lattice (32 cells at five levels) can be missed
+    labels, _ = refine(2, (rows, cols), 5, _lookup(truth))
+    assert (labels[0] != truth[0]).sum() > 0
+
+
+def test_a_refined_sweep_is_the_full_sweep_where_it_simulates_and_resumes(tmp_path):
+    # a strip across the original model's stationary boundary and a second value of an
+    # axis: every slice is refined on its own plane
+    grid = ("grid.omega0_min=3.0", "grid.omega0_max=7.0", "grid.n_omega0=9",
+            "grid.nu_min=0.5", "grid.nu_max=2.0", "grid.n_nu=5",
+            "+axes.drillstring.axial_damping_ratio=[0.1,0.2]", "model=original")  # fmt: skip
+    full, _, _ = run(sweep_spec_cfg(tmp_path, "full", *grid))
+    refined, summary, _ = run(sweep_spec_cfg(tmp_path, "refined", *grid, "grid.refine=2"))
+    np.testing.assert_array_equal(refined.label.values, full.label.values)
+    inferred = refined.inferred.values == 1
+    assert refined.inferred.attrs["flag_meanings"] == "simulated inferred"
+    assert 0 < inferred.sum() == summary.inferred_points
+    assert summary.computed_points + summary.inferred_points == full.label.size
+    assert np.isnan(refined.rotation_speed_amplitude.values[inferred]).all()
+    simulated = ~inferred
+    np.testing.assert_array_equal(
+        refined.rotation_speed_amplitude.values[simulated],
+        full.rotation_speed_amplitude.values[simulated],
+    )
+    again, summary, _ = run(sweep_spec_cfg(tmp_path, "refined", *grid, "grid.refine=2"))
+    assert summary.computed_points == 0  # every simulated point came from its tiles
+    np.testing.assert_array_equal(again.inferred.values, refined.inferred.values)
+
+
+def sweep_spec_cfg(tmp_path, name, *overrides):
+    from drillsweep.config import compose_config
+
+    return compose_config(*FAST, *overrides, *outputs(tmp_path, name))
+
+
+def test_refine_levels_are_validated_by_name(composer):
+    with pytest.raises(ParameterError, match="grid.refine"):
+        sweep_spec(composer(*FAST, "grid.refine=-1"))
