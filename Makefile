@@ -52,13 +52,14 @@ $(BENCH_STAMP): $(STAMP)
 	$(PY) -m pip install --quiet --quiet -e '.[dev,bench]'
 	touch $(BENCH_STAMP)
 
-bench: $(BENCH_STAMP) ## run the benchmarks (about 5 min), write results/bench.json
+bench: $(BENCH_STAMP) ## run the benchmarks (about 30 min), write results/bench.json
 	$(PY) benchmarks/kernel_floor.py results/bench.json
 	$(PY) benchmarks/compile_time.py results/bench.json
 	$(PY) benchmarks/peer_jitcdde.py results/bench.json
 	$(PY) benchmarks/sweep_scaling.py results/bench.json
 	$(PY) benchmarks/sweep_growth.py results/bench.json
 	$(PY) benchmarks/headline.py results/bench.json
+	$(PY) benchmarks/refinement.py results/bench.json
 
 clean: ## remove the environment and caches
 	rm -rf $(VENV) .pytest_cache

@@ -13,6 +13,15 @@ by the angle turned each step (``floor_with_row_phases_ns_per_step``), and the i
 law is reported against both. The ratio kernel / floor is what the benchmark reports;
 absolute times vary with the machine.
 
+Every regime. The kernel is timed for both laws and both depth-of-cut formulations at
+one point of each label of the Fig. 5 maps (``REGIMES``: the stable point of Table 2,
+and for the other labels the cell of that label nearest the centroid of its cells,
+determined ones where the map has any), with early stop off, so that each case times
+the same number of steps. The label each case reaches is recorded beside it (the delay
+formulation can reach another). ``time_share_by_label`` then estimates which share of
+the committed Fig. 5 maps' kernel time each label takes: its cells' steps (the maps'
+``steps``) times the ns per step of its regime, surface formulation.
+
 Protocol. A round runs every loop once, one after the other (about 30 ms in all), and
 the benchmark takes the best of 301 rounds, about 10 s. The best of repeated timings is
 the estimate the Python documentation recommends for ``timeit``: slower runs are the
@@ -29,6 +38,7 @@ processor and compiler.
 """
 
 import sys
+from pathlib import Path
 
 import numpy as np
 from numba import njit
@@ -37,11 +47,30 @@ from report import best_of, write_section
 from drillsweep.laws import make_law
 from drillsweep.numerics.delay import delayed_position
 from drillsweep.numerics.statistics import CONTRACT
+from drillsweep.outputs import LABEL_NAMES
 from drillsweep.solver import Simulator, SolverOptions
 from drillsweep.sweep import compute_host
 
 POINT = (7.336, 0.6416)  # Table 2, parameter 1 (stable)
+# (ω0, ν) of one point per label of results/paper/fig5_<model>.nc (module docstring)
+REGIMES = {
+    "original": {
+        "stationary": POINT,
+        "oscillating": (3.1583, 1.1704),
+        "stick_slip": (0.5578, 1.2319),
+        "bit_bounce": (1.5402, 2.0691),
+        "stick_slip_and_bit_bounce": (0.9623, 1.909),
+    },
+    "improved": {
+        "stationary": POINT,
+        "oscillating": (2.2337, 1.2196),
+        "stick_slip": (0.6156, 1.4166),
+        "bit_bounce": (0.7312, 1.7982),
+        "stick_slip_and_bit_bounce": (0.7312, 2.0445),
+    },
+}
 NO_ROWS = np.empty(0)  # the original law: no row phases
+ROOT = Path(__file__).resolve().parent.parent
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, fastmath=CONTRACT)  # as the kernel is
@@ -104,13 +133,18 @@ def run(repeats: int = 301, duration: float = 60.0) -> dict:
         "floor_independent": lambda: floor(feedback=False),
         "floor_with_row_phases": lambda: floor(chips=row_chips),
     }
-    for model in ("original", "improved"):
+    reached = {}
+    for model, points in REGIMES.items():
         for depth in ("delay", "surface"):
             opts = SolverOptions(
                 duration=duration, window=10.0, early_stop=False, depth_of_cut=depth
             )
             simulator = Simulator(law=make_law(model), options=opts)
-            timed[f"{model}/{depth}"] = lambda s=simulator: s.run(*POINT)
+            for label, point in points.items():
+                # the stationary case keeps the name it had before the other regimes
+                name = f"{model}/{depth}" + ("" if label == "stationary" else f"/{label}")
+                timed[name] = lambda s=simulator, p=point: s.run(*p)
+                reached[name] = (label, point, LABEL_NAMES[simulator.run(*point).label])
     for function in timed.values():
         function()  # compile and warm
     # rounds in which every loop runs once, one after the other, so that each ratio
@@ -144,14 +178,41 @@ def run(repeats: int = 301, duration: float = 60.0) -> dict:
                 np.array_split(seconds[name], 5), np.array_split(seconds["floor"], 5), strict=True
             )
         ]
+        label, point, got = reached[name]
         results["cases"][name] = {
+            "regime": label,
+            "point": point,
+            "label_reached": got,
             "ns_per_step": ns[name],
             "ratio_to_floor": ns[name] / ns["floor"],
             "ratio_to_floor_median_of_rounds": float(np.median(per_round)),
             "ratio_to_floor_best_of_each_fifth": [float(r) for r in fifths],
             "ratio_to_floor_of_the_same_state": ns[name] / ns[same_state],
         }
+    results["worst_ratio_to_floor"] = max(c["ratio_to_floor"] for c in results["cases"].values())
+    results["time_share_by_label"] = _time_shares(results["cases"])
     return results
+
+
+def _time_shares(cases: dict) -> dict:
+    """Per model: the share of the Fig. 5 map's kernel time each label takes (estimated)."""
+    import xarray as xr
+
+    shares = {}
+    for model in REGIMES:
+        path = ROOT / "results" / "paper" / f"fig5_{model}.nc"
+        if not path.exists():
+            continue
+        with xr.open_dataset(path) as ds:
+            labels, steps = ds.label.values.ravel(), ds.steps.values.ravel()
+        cost = {}
+        for code, label in enumerate(LABEL_NAMES):
+            name = f"{model}/surface" + ("" if label == "stationary" else f"/{label}")
+            if name in cases:
+                cost[label] = float(steps[labels == code].sum()) * cases[name]["ns_per_step"]
+        total = sum(cost.values())
+        shares[model] = {label: c / total for label, c in cost.items()} if total else {}
+    return shares
 
 
 def main() -> None:
@@ -164,15 +225,19 @@ def main() -> None:
         f"floor with the improved law's {results['cutter_rows']} row phases: "
         f"{results['floor_with_row_phases_ns_per_step']:.0f} ns/step"
     )
-    header = f"{'law/formulation':18s} {'ns/step':>8s} {'× floor':>8s} {'median':>7s}"
+    header = f"{'law/formulation':44s} {'ns/step':>8s} {'× floor':>8s} {'median':>7s}"
     print(header + f" {'× same-state floor':>19s}  best of each fifth of the rounds")
     for name, case in results["cases"].items():
         fifths = " ".join(f"{r:.2f}" for r in case["ratio_to_floor_best_of_each_fifth"])
         print(
-            f"{name:18s} {case['ns_per_step']:8.0f} {case['ratio_to_floor']:8.2f} "
+            f"{name:44s} {case['ns_per_step']:8.0f} {case['ratio_to_floor']:8.2f} "
             f"{case['ratio_to_floor_median_of_rounds']:7.2f} "
             f"{case['ratio_to_floor_of_the_same_state']:19.2f}  {fifths}"
         )
+    print(f"largest ratio to the floor over every regime: {results['worst_ratio_to_floor']:.2f}")
+    for model, shares in results["time_share_by_label"].items():
+        text = ", ".join(f"{label} {share:.0%}" for label, share in shares.items())
+        print(f"{model}: estimated share of the Fig. 5 map's kernel time by label: {text}")
     if len(sys.argv) > 1:
         write_section(sys.argv[1], "kernel", results, fresh=True)
 
