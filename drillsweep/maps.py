@@ -98,6 +98,11 @@ def build_map(
                 "long_name": "kernel status of the run",
                 "flag_values": np.arange(len(STATUS_NAMES), dtype=np.int8),
                 "flag_meanings": " ".join(STATUS_NAMES),
+                **(
+                    {"comment": "-1 where the cell was not simulated (see inferred)"}
+                    if simulated is not None
+                    else {}
+                ),
             },
         ),
     }

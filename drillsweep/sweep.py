@@ -635,11 +635,14 @@ def execute(
     on_tile: Callable[[int], None] | None = None,
     task: Callable = run_tile,
     only: np.ndarray | None = None,
+    saved: dict | None = None,
 ) -> tuple[dict, SweepSummary]:
     """Compute every point of the grid that no saved tile holds; return all results.
 
     ``only`` (flat indices) restricts the work to those points (the others stay not
-    done). ``on_tile(n_done)`` is called in the parent after each tile is saved, and
+    done). ``saved``: the merged tiles of an earlier call on the same spec, updated in
+    place, instead of reading every tile again (adaptive refinement calls this once per
+    round). ``on_tile(n_done)`` is called in the parent after each tile is saved, and
     ``task`` replaces ``run_tile`` (both for tests that inject faults). Each tile is saved
     as it finishes; a worker that dies mid-tile loses only that tile, which runs again,
     up to ``MAX_ATTEMPTS`` times (``executors.py``).
@@ -653,7 +656,8 @@ def execute(
     for message in _previous_configurations(spec):
         warnings.warn(message, stacklevel=2)
     (spec.run_dir / "config.yaml").write_text(spec.config_yaml)
-    saved = load_tiles(spec.run_dir, spec.fingerprint, spec.n_points, N_METRICS)
+    if saved is None:
+        saved = load_tiles(spec.run_dir, spec.fingerprint, spec.n_points, N_METRICS)
     wanted = np.ones(spec.n_points, bool)
     if only is not None:
         wanted[:] = False
@@ -807,7 +811,9 @@ def execute_refined(spec: SweepSpec, *, on_tile: Callable[[int], None] | None = 
     rounds = []
 
     def compute(flat):
-        saved, summary = execute(spec, on_tile=on_tile, only=flat)
+        saved, summary = execute(
+            spec, on_tile=on_tile, only=flat, saved=rounds[-1][0] if rounds else None
+        )
         rounds.append((saved, summary))
         return label_points(spec, saved)[flat]
 

@@ -68,6 +68,7 @@ def test_a_refined_sweep_is_the_full_sweep_where_it_simulates_and_resumes(tmp_pa
     assert 0 < inferred.sum() == summary.inferred_points
     assert summary.computed_points + summary.inferred_points == full.label.size
     assert np.isnan(refined.rotation_speed_amplitude.values[inferred]).all()
+    assert (refined.status.values[inferred] == -1).all()
     simulated = ~inferred
     np.testing.assert_array_equal(
         refined.rotation_speed_amplitude.values[simulated],
