@@ -41,7 +41,7 @@ class ToyLaw(BitRockLaw):
     name = "toy"
     parts = types.SimpleNamespace(**{**vars(original.PARTS), "factors": toy_factors})
 
-    def kernel_parameters(self, drillstring):
+    def kernel_parameters(self, drillstring, dt):
         lp = original.law_parameters(drillstring, original.N_LAW_PAR + 1)
         lp[L_COEFFICIENT] = self.coefficient
         return lp, np.zeros((7, 1))
