@@ -48,8 +48,9 @@ from .outputs import HALF_RANGES, METRIC_INDEX, RENAMED
 
 CHECK_MODES = ("candidates", "all", "off")
 # codes of the map's ``determined`` variable
-UNDETERMINED, DETERMINED, PRESUMED = 0, 1, 2
-DETERMINED_NAMES = ("undetermined", "determined", "presumed_determined")
+UNDETERMINED, DETERMINED, PRESUMED, INFERRED = 0, 1, 2, 3
+# INFERRED: a cell adaptive refinement labelled without a run (refine.py), never checked
+DETERMINED_NAMES = ("undetermined", "determined", "presumed_determined", "inferred")
 
 _DEVIATION = METRIC_INDEX["deviation_second_half"]
 _DEPTH_MIN = METRIC_INDEX["depth_of_cut_min"]
@@ -159,8 +160,8 @@ def determination(
     again are DETERMINED, the other checked ones UNDETERMINED, unchecked ones PRESUMED.
 
     ``rechecks`` are the reruns' labels (P,); with ``metrics`` (P, N_METRICS) of the first
-    runs and ``recheck_metrics`` of the reruns, a cell that is not stationary must also
-    keep its motion (``same_motion``), else its label alone.
+    runs and ``recheck_metrics`` of the reruns, a cell that is neither stationary nor
+    failed must also keep its motion (``same_motion``), else its label alone.
     """
     labels = np.asarray(labels)
     codes = np.full(labels.size, PRESUMED, dtype=np.int8)
@@ -169,7 +170,9 @@ def determination(
         same &= np.asarray(again)[checked] == labels[checked]
     if metrics is not None:
         first = motion_variables(np.asarray(metrics)[checked])
-        settled = labels[checked] == STATIONARY
+        # a stationary run has no motion to keep, and a failed one no metrics (NaN): their
+        # labels alone are compared
+        settled = np.isin(labels[checked], (STATIONARY, FAILED))
         for again in recheck_metrics:
             rerun = motion_variables(np.asarray(again)[checked])
             same &= settled | same_motion(first, rerun, rel, fraction_tol)
@@ -193,7 +196,7 @@ def flag_attributes(
             f"{perturbation:g}, and where the cell does not settle the same amplitudes "
             f"(within {rel:g} relatively) and stick, rest and bounce fractions (within "
             f"{fraction_tol:g} of the window); undetermined: not; presumed_determined: not "
-            f"checked, far from every threshold of the classifier (check.labels = {mode}; "
-            "drillsweep/checks.py)"
+            "checked, far from every threshold of the classifier; inferred: not simulated, "
+            f"labelled by adaptive refinement (check.labels = {mode}; drillsweep/checks.py)"
         ),
     }

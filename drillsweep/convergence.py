@@ -238,8 +238,11 @@ def chip_resolved_errors(dt: float, points=CHIP_POINTS, refinement: int = 64) ->
         for name in ("rotation_speed", "depth_of_cut"):
             a = coarse[f"{name}_max"] - coarse[f"{name}_min"]
             b = fine[f"{name}_max"] - fine[f"{name}_min"]
-            # None where the reference has no amplitude (it settled, or it failed)
-            row[f"{name}_amplitude_error_relative"] = a / b - 1.0 if b > 0 else None
+            # None where either run has no amplitude (it settled, or it failed)
+            error = a / b - 1.0 if b > 0 else None
+            row[f"{name}_amplitude_error_relative"] = (
+                error if error is not None and np.isfinite(error) else None
+            )
         row["rest_fraction"] = coarse["rest_fraction"]
         row["rest_fraction_reference"] = fine["rest_fraction"]
         rows.append(row)

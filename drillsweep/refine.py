@@ -12,8 +12,10 @@ common label without being simulated: they are *inferred*. A corner that was inf
 at an earlier level and falls inside a rectangle being refined is simulated, and where
 its label turns out another, the level is planned again with it, until no rectangle of
 the level changes. At the end every cell of the full grid is labelled; the map's
-``inferred`` variable says which were simulated (0) and which inferred (1), and the
-metrics of an inferred cell are NaN.
+``inferred`` variable says which were simulated (0) and which inferred (1), the
+metrics of an inferred cell are NaN, its status −1 and its ``determined`` flag
+``inferred``. Points that saved tiles hold (a full sweep of the same grid, or one with
+another K) count as simulated, with their own labels.
 
 The plane is the last two dims of the sweep: every slice of an N-dimensional sweep (a
 value of each parameter axis) is refined on its own plane, all slices at once. The
@@ -87,8 +89,9 @@ def refine(n_slices: int, plane_shape: tuple[int, int], levels: int, compute) ->
         col_lo, col_hi = _containing(c_new, c)
         while True:
             corners = labels[:, r][:, :, c]
-            if corners.shape[1] < 2 or corners.shape[2] < 2:  # one row or column: a line
-                corners = np.concatenate([corners] * 2, axis=1 if corners.shape[1] < 2 else 2)
+            for axis in (1, 2):  # one row or one column: a line of rectangles of no height
+                if corners.shape[axis] < 2:
+                    corners = np.concatenate([corners] * 2, axis=axis)
             top = corners[:, :-1, :-1]
             differ = (
                 (top != corners[:, 1:, :-1])

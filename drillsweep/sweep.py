@@ -37,7 +37,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from . import __version__
 from .axes import PLANE_AXES, Axis, combinations, parameter_axes, plane_axes, plane_points
-from .checks import CHECK_MODES, UNDETERMINED, candidates, determination
+from .checks import CHECK_MODES, INFERRED, UNDETERMINED, candidates, determination
 from .config import drillstring_from_config, section
 from .executors import WorkersDied, run_unordered
 from .laws import BitRockLaw, make_law
@@ -821,6 +821,12 @@ def execute_refined(spec: SweepSpec, *, on_tile: Callable[[int], None] | None = 
     labels, simulated = refine(n_slices, spec.plane_shape, spec.refine, compute)
     labels, simulated = labels.ravel(), simulated.ravel()
     merged = rounds[-1][0]
+    # points that saved tiles hold beyond those refinement asked for (a full sweep of the
+    # same grid, another K): their runs exist, so they are simulated, with their labels
+    held = merged["done"] & ~simulated
+    if held.any():
+        labels[held] = label_points(spec, merged)[held]
+        simulated = simulated | held
     counts = np.bincount(labels.astype(np.int64), minlength=len(LABEL_NAMES))
     summary = SweepSummary(
         computed_points=sum(r[1].computed_points for r in rounds),
@@ -900,6 +906,8 @@ def check_labels(spec: SweepSpec, merged: dict, labels=None, simulated=None):
         spec.amplitude_tolerance,
         spec.fraction_tolerance,
     )
+    if simulated is not None:
+        codes[~simulated] = INFERRED
     if spec.progress:
         print(
             f"label check: {checked.size} of {spec.n_points} cells rerun at dt/2 and with "

@@ -52,6 +52,12 @@ def test_a_moving_cell_is_determined_only_where_the_reruns_keep_its_motion():
     assert codes.tolist() == [DETERMINED] * 4
     codes = determination(labels, [labels], checked, first, [moved])
     assert codes.tolist() == [UNDETERMINED, UNDETERMINED, UNDETERMINED, DETERMINED]
+    # a run that fails in every rerun has no metrics (NaN) to keep: its label decides
+    failed = np.array([5])
+    nan = np.full((1, N_METRICS), np.nan)
+    assert determination(failed, [failed, failed], np.arange(1), nan, [nan, nan]).tolist() == [
+        DETERMINED
+    ]
 
 
 def test_candidates_are_the_cells_near_a_threshold_or_another_label():

@@ -79,10 +79,45 @@ def test_a_refined_sweep_is_the_full_sweep_where_it_simulates_and_resumes(tmp_pa
     np.testing.assert_array_equal(again.inferred.values, refined.inferred.values)
 
 
+def test_a_refined_sweep_over_a_full_sweeps_tiles_takes_every_saved_run(tmp_path):
+    # the same run directory: the full sweep's tiles hold every point, so the refined
+    # sweep computes nothing and infers nothing; with the label check, inferred cells of
+    # a fresh refined sweep carry the flag `inferred`, never a claim that they were checked
+    from drillsweep.checks import DETERMINED_NAMES, INFERRED
+
+    grid = ("grid.omega0_min=3.0", "grid.omega0_max=7.0", "grid.n_omega0=9",
+            "grid.nu_min=0.5", "grid.nu_max=2.0", "grid.n_nu=5", "model=original")  # fmt: skip
+    runs = f"output.run_dir={tmp_path}/shared"
+    full, _, _ = run(sweep_spec_cfg(tmp_path, "full", *grid, runs))
+    refined, summary, _ = run(sweep_spec_cfg(tmp_path, "refined", *grid, runs, "grid.refine=2"))
+    assert summary.computed_points == 0 and summary.inferred_points == 0
+    assert (refined.inferred.values == 0).all()
+    np.testing.assert_array_equal(refined.label.values, full.label.values)
+    np.testing.assert_array_equal(refined.status.values, full.status.values)
+    checked, _, _ = run(
+        sweep_spec_cfg(tmp_path, "checked", *grid, "grid.refine=2", "check.labels=all")
+    )
+    inferred = checked.inferred.values == 1
+    assert inferred.any()
+    assert (checked.determined.values[inferred] == INFERRED).all()
+    assert (checked.determined.values[~inferred] != INFERRED).all()
+    assert checked.determined.attrs["flag_meanings"].split()[INFERRED] == "inferred"
+    assert DETERMINED_NAMES[INFERRED] == "inferred"
+
+
+def test_a_plane_of_one_cell_or_one_line_is_refined_too():
+    for shape in ((1, 1), (1, 7), (7, 1)):
+        truth = np.zeros((2, *shape), np.int8)
+        truth[1, -1, -1] = 1
+        labels, simulated = refine(2, shape, 2, _lookup(truth))
+        np.testing.assert_array_equal(labels, truth)
+        assert simulated[:, 0, 0].all() and simulated[:, -1, -1].all()
+
+
 def sweep_spec_cfg(tmp_path, name, *overrides):
     from drillsweep.config import compose_config
 
-    return compose_config(*FAST, *overrides, *outputs(tmp_path, name))
+    return compose_config(*FAST, *outputs(tmp_path, name), *overrides)
 
 
 def test_refine_levels_are_validated_by_name(composer):
