@@ -112,7 +112,7 @@ def refine(n_slices: int, plane_shape: tuple[int, int], levels: int, compute) ->
             simulate(s_idx, r_new[i_idx], c_new[j_idx])
         # the points of the new lattice left unsimulated lie in rectangles whose corners
         # agree: they take that label
-        fill = labels[:, r[np.minimum(row_hi, r.size - 1)]][:, :, c[np.minimum(col_hi, c.size - 1)]]
+        fill = labels[:, r[row_hi]][:, :, c[col_hi]]  # each rectangle's first corner
         sub = labels[:, r_new][:, :, c_new]
         known = simulated[:, r_new][:, :, c_new]
         labels[np.ix_(np.arange(n_slices), r_new, c_new)] = np.where(known, sub, fill)

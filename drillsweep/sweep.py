@@ -727,17 +727,21 @@ def execute(
     _warn_of_mixed_hosts(spec, saved)
     from .maps import label_points
 
-    labels = label_points(spec, saved)
-    counts = np.bincount(labels.astype(np.int64), minlength=len(LABEL_NAMES))
     summary = SweepSummary(
         computed_points=int(wanted.sum() - initially_done),
         reused_points=initially_done,
         computed_tiles=computed_tiles,
         wall_seconds=time.perf_counter() - start,
         kernel_seconds=kernel_seconds,
-        label_counts={name: int(c) for name, c in zip(LABEL_NAMES, counts, strict=True)},
+        label_counts=label_counts(label_points(spec, saved)),
     )
     return saved, summary
+
+
+def label_counts(labels: np.ndarray) -> dict:
+    """How many points carry each label, by name."""
+    counts = np.bincount(labels.astype(np.int64), minlength=len(LABEL_NAMES))
+    return {name: int(c) for name, c in zip(LABEL_NAMES, counts, strict=True)}
 
 
 def _warn_of_mixed_hosts(spec: SweepSpec, saved: dict) -> None:
@@ -827,14 +831,13 @@ def execute_refined(spec: SweepSpec, *, on_tile: Callable[[int], None] | None = 
     if held.any():
         labels[held] = label_points(spec, merged)[held]
         simulated = simulated | held
-    counts = np.bincount(labels.astype(np.int64), minlength=len(LABEL_NAMES))
     summary = SweepSummary(
         computed_points=sum(r[1].computed_points for r in rounds),
         reused_points=sum(r[1].reused_points for r in rounds),
         computed_tiles=sum(r[1].computed_tiles for r in rounds),
         wall_seconds=time.perf_counter() - start,
         kernel_seconds=sum(r[1].kernel_seconds for r in rounds),
-        label_counts={name: int(c) for name, c in zip(LABEL_NAMES, counts, strict=True)},
+        label_counts=label_counts(labels),
         inferred_points=int((~simulated).sum()),
     )
     return merged, summary, labels, simulated
@@ -863,7 +866,7 @@ def check_labels(spec: SweepSpec, merged: dict, labels=None, simulated=None):
 
     ``labels`` (P,): every cell's label where some were inferred (``execute_refined``),
     whose ``simulated`` mask (P,) limits the check to the simulated cells; an inferred
-    cell is ``presumed_determined``, as a cell the candidates rule skips.
+    cell gets the code ``INFERRED``.
     """
     if spec.check == "off":
         return None

@@ -60,8 +60,8 @@ def test_a_refined_sweep_is_the_full_sweep_where_it_simulates_and_resumes(tmp_pa
     grid = ("grid.omega0_min=3.0", "grid.omega0_max=7.0", "grid.n_omega0=9",
             "grid.nu_min=0.5", "grid.nu_max=2.0", "grid.n_nu=5",
             "+axes.drillstring.axial_damping_ratio=[0.1,0.2]", "model=original")  # fmt: skip
-    full, _, _ = run(sweep_spec_cfg(tmp_path, "full", *grid))
-    refined, summary, _ = run(sweep_spec_cfg(tmp_path, "refined", *grid, "grid.refine=2"))
+    full, _, _ = run(_config(tmp_path, "full", *grid))
+    refined, summary, _ = run(_config(tmp_path, "refined", *grid, "grid.refine=2"))
     np.testing.assert_array_equal(refined.label.values, full.label.values)
     inferred = refined.inferred.values == 1
     assert refined.inferred.attrs["flag_meanings"] == "simulated inferred"
@@ -74,7 +74,7 @@ def test_a_refined_sweep_is_the_full_sweep_where_it_simulates_and_resumes(tmp_pa
         refined.rotation_speed_amplitude.values[simulated],
         full.rotation_speed_amplitude.values[simulated],
     )
-    again, summary, _ = run(sweep_spec_cfg(tmp_path, "refined", *grid, "grid.refine=2"))
+    again, summary, _ = run(_config(tmp_path, "refined", *grid, "grid.refine=2"))
     assert summary.computed_points == 0  # every simulated point came from its tiles
     np.testing.assert_array_equal(again.inferred.values, refined.inferred.values)
 
@@ -88,15 +88,13 @@ def test_a_refined_sweep_over_a_full_sweeps_tiles_takes_every_saved_run(tmp_path
     grid = ("grid.omega0_min=3.0", "grid.omega0_max=7.0", "grid.n_omega0=9",
             "grid.nu_min=0.5", "grid.nu_max=2.0", "grid.n_nu=5", "model=original")  # fmt: skip
     runs = f"output.run_dir={tmp_path}/shared"
-    full, _, _ = run(sweep_spec_cfg(tmp_path, "full", *grid, runs))
-    refined, summary, _ = run(sweep_spec_cfg(tmp_path, "refined", *grid, runs, "grid.refine=2"))
+    full, _, _ = run(_config(tmp_path, "full", *grid, runs))
+    refined, summary, _ = run(_config(tmp_path, "refined", *grid, runs, "grid.refine=2"))
     assert summary.computed_points == 0 and summary.inferred_points == 0
     assert (refined.inferred.values == 0).all()
     np.testing.assert_array_equal(refined.label.values, full.label.values)
     np.testing.assert_array_equal(refined.status.values, full.status.values)
-    checked, _, _ = run(
-        sweep_spec_cfg(tmp_path, "checked", *grid, "grid.refine=2", "check.labels=all")
-    )
+    checked, _, _ = run(_config(tmp_path, "checked", *grid, "grid.refine=2", "check.labels=all"))
     inferred = checked.inferred.values == 1
     assert inferred.any()
     assert (checked.determined.values[inferred] == INFERRED).all()
@@ -114,7 +112,7 @@ def test_a_plane_of_one_cell_or_one_line_is_refined_too():
         assert simulated[:, 0, 0].all() and simulated[:, -1, -1].all()
 
 
-def sweep_spec_cfg(tmp_path, name, *overrides):
+def _config(tmp_path, name, *overrides):
     from drillsweep.config import compose_config
 
     return compose_config(*FAST, *outputs(tmp_path, name), *overrides)
