@@ -60,6 +60,7 @@ bench: $(BENCH_STAMP) ## run the benchmarks (about 30 min), write results/bench.
 	$(PY) benchmarks/sweep_growth.py results/bench.json
 	$(PY) benchmarks/headline.py results/bench.json
 	$(PY) benchmarks/refinement.py results/bench.json
+	$(PY) benchmarks/early_stop.py results/bench.json
 
 clean: ## remove the environment and caches
 	rm -rf $(VENV) .pytest_cache

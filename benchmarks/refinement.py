@@ -14,33 +14,16 @@ refined and the full maps, the share of cells simulated, and for the fine map th
 columns by which its stationary boundary misses the linear theory's, row by row.
 """
 
-import subprocess
 import sys
 import tempfile
-import time
-from pathlib import Path
 
 import numpy as np
 import xarray as xr
-from report import write_section
+from report import timed_sweep, write_section
 
-ROOT = Path(__file__).resolve().parent.parent
 MODELS = ("original", "improved")
 LEVELS = 3
 FINE_N, FINE_LEVELS = 1000, 5
-
-
-def _sweep(tmp: str, name: str, *overrides: str) -> float:
-    command = [
-        sys.executable, "-m", "drillsweep", "-m", *overrides,
-        f"output.path={tmp}/{name}_${{model.name}}.nc",
-        f"output.run_dir={tmp}/runs-{name}",
-        "parallel.progress=false",
-        f"hydra.sweep.dir={tmp}/hydra-{name}",
-    ]  # fmt: skip
-    start = time.perf_counter()
-    subprocess.run(command, cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
-    return time.perf_counter() - start
 
 
 def _edge_miss(stability_map: xr.Dataset) -> int:
@@ -61,8 +44,10 @@ def run() -> dict:
     fig5 = ("+experiment=fig5", "model=" + ",".join(MODELS))
     results = {"levels": LEVELS, "models": {}}
     with tempfile.TemporaryDirectory() as tmp:
-        results["full_wall_seconds"] = _sweep(tmp, "full", *fig5)
-        results["refined_wall_seconds"] = _sweep(tmp, "refined", *fig5, f"grid.refine={LEVELS}")
+        results["full_wall_seconds"] = timed_sweep(tmp, "full", *fig5)
+        results["refined_wall_seconds"] = timed_sweep(
+            tmp, "refined", *fig5, f"grid.refine={LEVELS}"
+        )
         results["time_ratio"] = results["refined_wall_seconds"] / results["full_wall_seconds"]
         for model in MODELS:
             with (
@@ -83,7 +68,7 @@ def run() -> dict:
             f"grid.refine={FINE_LEVELS}",
             "check.labels=off",
         )
-        wall = _sweep(tmp, "fine", *fine)
+        wall = timed_sweep(tmp, "fine", *fine)
         with xr.open_dataset(f"{tmp}/fine_original.nc") as fine_map:
             results["fine"] = {
                 "grid": f"{FINE_N} x {FINE_N}",

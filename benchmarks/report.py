@@ -5,6 +5,8 @@ import math
 import time
 from pathlib import Path
 
+ROOT = Path(__file__).resolve().parent.parent
+
 
 def best_of(function, repeats: int) -> float:
     """Shortest wall time of ``repeats`` calls of ``function`` [s]: the least disturbed run."""
@@ -23,3 +25,24 @@ def write_section(path: str | Path, name: str, results: dict, *, fresh: bool = F
     data = {} if fresh or not path.exists() else json.loads(path.read_text())
     data[name] = results
     path.write_text(json.dumps(data, indent=2))
+
+
+def timed_sweep(tmp: str, name: str, *overrides: str) -> float:
+    """Wall seconds of one ``python -m drillsweep -m`` run in a fresh process.
+
+    Its maps go to ``tmp/<name>_<model>.nc`` and its tiles to ``tmp/runs-<name>``, so
+    that every call starts from no saved tiles unless it names another's folder.
+    """
+    import subprocess
+    import sys
+
+    command = [
+        sys.executable, "-m", "drillsweep", "-m", *overrides,
+        f"output.path={tmp}/{name}_${{model.name}}.nc",
+        f"output.run_dir={tmp}/runs-{name}",
+        "parallel.progress=false",
+        f"hydra.sweep.dir={tmp}/hydra-{name}",
+    ]  # fmt: skip
+    start = time.perf_counter()
+    subprocess.run(command, cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
+    return time.perf_counter() - start

@@ -85,6 +85,8 @@ OPTION_UNITS = {
     "solver.bounce_tolerance": ("1", "clearance, relative to d0, that makes a bounce count"),
     "solver.early_stop_tolerance": ("1", "relative deviation that counts as died out"),
     "solver.check_interval": ("s", "interval of the early-stop test"),
+    "solver.settle_tolerance": ("1", "drift of the extremes / range that counts as settled"),
+    "solver.settle_fraction_tolerance": ("1", "change of means and fractions when settled"),
     "solver.min_steps_per_delay": ("1", "steps per delay t_n0 at least"),
     "solver.surface_nodes_per_step": ("1", "bottom-hole surface nodes per step's turn"),
     "solver.iteration_tolerance": ("1", "relative velocity tolerance of the implicit step"),

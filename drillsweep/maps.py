@@ -146,6 +146,12 @@ def build_map(
         data["linear_growth_rate"] = var(
             growth, "1/s", "growth rate of the linear theory's rightmost root"
         )
+        if spec.refine:
+            data["linear_growth_rate"][2]["comment"] = (
+                f"adaptive refinement ({spec.refine} levels) on its sign: computed where the "
+                "sign changes and on a coarse lattice, elsewhere interpolated bilinearly "
+                "between computed values of one sign (maps._linear_growth_rates)"
+            )
     solver = dataclasses.asdict(spec.physics.solver)
     for axis in spec.axes:  # a solver option that is an axis is a coordinate, not one value
         if axis.key.startswith("solver."):
@@ -177,7 +183,9 @@ def _linear_growth_rates(spec) -> np.ndarray | None:
         if law.coupling(drillstring, np.ones(1)) is None:
             return None
         if (law, drillstring) not in computed:  # slices that differ in the solver only
-            if spec.in_omega0_nu:  # the plane's grid at once, as the linear map computes it
+            if spec.refine:
+                rate = _refined_growth_rates(spec, index, law)
+            elif spec.in_omega0_nu:  # the plane's grid at once, as the linear map computes it
                 linear = linear_stability_map(spec.omega0, spec.nu, drillstring, law=law)
                 rate = linear["growth_rate"].values.ravel()
             else:
@@ -185,6 +193,27 @@ def _linear_growth_rates(spec) -> np.ndarray | None:
             computed[law, drillstring] = rate
         rates.append(computed[law, drillstring])
     return np.concatenate(rates).reshape(spec.shape)
+
+
+def _refined_growth_rates(spec, index: int, law) -> np.ndarray:
+    """The growth rate over slice ``index``'s plane by adaptive refinement on its sign.
+
+    The linear theory costs a spectral eigenvalue problem per point (about 0.2 ms), as
+    much as the 1000 × 1000 refined map's runs; the rate is a continuous function of the
+    plane, and what the map needs of it is where its sign changes. Refinement
+    (``refine.refine_values``, with the sweep's levels) computes it on the coarse lattice
+    and wherever the sign of a rectangle's corners differs, and interpolates the rest.
+    """
+    from .refine import refine_values
+
+    omega0, nu = spec.slice_points(index)
+    drillstring = spec.slices[index].drillstring
+
+    def compute(flat):
+        return growth_rates(omega0[flat], nu[flat], drillstring, law=law)
+
+    values, _ = refine_values(1, spec.plane_shape, spec.refine, compute, lambda x: x < 0.0)
+    return values.ravel()
 
 
 def _plane_coordinates(spec) -> dict:

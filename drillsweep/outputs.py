@@ -56,7 +56,12 @@ METRICS = (
         "mean rate of penetration (deepening of the hole)",
         map_variable=True,
     ),
-    Metric("early_stop", "1", "1 if the run stopped early, the perturbation died out"),
+    Metric(
+        "early_stop",
+        "1",
+        "0: the run went to its end; 1: it stopped early, the perturbation died out; "
+        "2: it stopped early, the motion settled",
+    ),
     Metric("backward_fraction", "1", "time fraction turning backward"),
     Metric("max_delay", "s", "longest delay t_n met in the run (delay formulation)"),
     Metric("force_evaluations_per_step", "1", "bit-rock force evaluations per step"),

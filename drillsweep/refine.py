@@ -67,15 +67,56 @@ def refine(n_slices: int, plane_shape: tuple[int, int], levels: int, compute) ->
     sweep's C-order points: slice, row, column) and returns their label codes.
     Returns the labels (S, rows, columns) and the mask of the simulated cells.
     """
+    labels, simulated = _refine(n_slices, plane_shape, levels, compute, classes=None)
+    return labels.astype(np.int8), simulated
+
+
+def refine_values(n_slices: int, plane_shape: tuple[int, int], levels: int, compute, classes):
+    """A smooth field over the planes, computed where ``classes`` of it changes.
+
+    As ``refine``, with ``compute(flat)`` returning values (float) and ``classes(values)``
+    the codes whose disagreement at a rectangle's corners refines it (the sign of a
+    growth rate, say). A point not computed takes the bilinear interpolation of the
+    corners of its rectangle, which share one class; for a class that is a sign, the
+    interpolation (a convex combination) keeps it. Returns the values and the mask of
+    the computed points.
+    """
+    return _refine(n_slices, plane_shape, levels, compute, classes=classes)
+
+
+def _bilinear(values, r, c, r_new, c_new, row_hi, col_hi):
+    """``values`` on the lattice r × c interpolated to r_new × c_new, per slice; each new
+    point in the rectangle that ``row_hi`` and ``col_hi`` name (intervals of r and c)."""
+    known = values[:, r][:, :, c]
+
+    def weights(lines, points, interval):
+        low = interval
+        high = np.minimum(interval + 1, lines.size - 1)
+        span = (lines[high] - lines[low]).astype(float)
+        t = np.where(span > 0, (points - lines[low]) / np.where(span > 0, span, 1.0), 0.0)
+        return low, high, t
+
+    r_lo, r_hi, tr = weights(r, r_new, row_hi)
+    c_lo, c_hi, tc = weights(c, c_new, col_hi)
+    tr, tc = tr[None, :, None], tc[None, None, :]
+    top = known[:, r_lo][:, :, c_lo] * (1 - tc) + known[:, r_lo][:, :, c_hi] * tc
+    bottom = known[:, r_hi][:, :, c_lo] * (1 - tc) + known[:, r_hi][:, :, c_hi] * tc
+    return top * (1 - tr) + bottom * tr
+
+
+def _refine(n_slices, plane_shape, levels, compute, classes):
+    """The refinement of ``refine`` and ``refine_values`` (``classes`` None: the values
+    are labels, compared as they are and filled from a rectangle's first corner)."""
     rows, cols = plane_shape
-    labels = np.full((n_slices, rows, cols), -1, np.int16)
+    values = np.full((n_slices, rows, cols), np.nan)
     simulated = np.zeros((n_slices, rows, cols), bool)
+    codes = (lambda x: x) if classes is None else classes
 
     def simulate(mask_s, mask_r, mask_c):
-        flat = np.ravel_multi_index((mask_s, mask_r, mask_c), labels.shape)
+        flat = np.ravel_multi_index((mask_s, mask_r, mask_c), values.shape)
         flat = flat[~simulated.ravel()[flat]]
         if flat.size:
-            labels.ravel()[flat] = compute(flat)
+            values.ravel()[flat] = compute(flat)
             simulated.ravel()[flat] = True
 
     stride = 2 ** max(levels, 0)
@@ -88,7 +129,7 @@ def refine(n_slices: int, plane_shape: tuple[int, int], levels: int, compute) ->
         row_lo, row_hi = _containing(r_new, r)
         col_lo, col_hi = _containing(c_new, c)
         while True:
-            corners = labels[:, r][:, :, c]
+            corners = codes(values[:, r][:, :, c])
             for axis in (1, 2):  # one row or one column: a line of rectangles of no height
                 if corners.shape[axis] < 2:
                     corners = np.concatenate([corners] * 2, axis=axis)
@@ -111,10 +152,13 @@ def refine(n_slices: int, plane_shape: tuple[int, int], levels: int, compute) ->
             s_idx, i_idx, j_idx = np.nonzero(todo)
             simulate(s_idx, r_new[i_idx], c_new[j_idx])
         # the points of the new lattice left unsimulated lie in rectangles whose corners
-        # agree: they take that label
-        fill = labels[:, r[row_hi]][:, :, c[col_hi]]  # each rectangle's first corner
-        sub = labels[:, r_new][:, :, c_new]
+        # agree: they take that label, or the values' interpolation
+        if classes is None:
+            fill = values[:, r[row_hi]][:, :, c[col_hi]]  # each rectangle's first corner
+        else:
+            fill = _bilinear(values, r, c, r_new, c_new, row_hi, col_hi)
+        sub = values[:, r_new][:, :, c_new]
         known = simulated[:, r_new][:, :, c_new]
-        labels[np.ix_(np.arange(n_slices), r_new, c_new)] = np.where(known, sub, fill)
+        values[np.ix_(np.arange(n_slices), r_new, c_new)] = np.where(known, sub, fill)
         r, c = r_new, c_new
-    return labels.astype(np.int8), simulated
+    return values, simulated

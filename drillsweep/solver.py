@@ -50,6 +50,14 @@ class SolverOptions:
     early_stop: bool = True  # stop once the perturbation has died out (label unchanged)
     early_stop_tolerance: float = 1e-4  # relative deviation that counts as died out
     check_interval: float = 1.0  # how often the early-stop test runs [s]
+    # stop a motion that has settled (numerics/statistics.py): the halves of the last
+    # window agree, extremes within settle_tolerance of their range (the drift continued
+    # to the end of the run), means and time fractions within settle_fraction_tolerance,
+    # at settle_checks checks in a row
+    settle_stop: bool = True
+    settle_tolerance: float = 0.01
+    settle_fraction_tolerance: float = 0.03
+    settle_checks: int = 3
     min_steps_per_delay: float = 10.0  # dt must resolve t_n0 = 2π/(nΩ0) by this factor
     surface_nodes_per_step: float = 2.0  # surface nodes per angle turned in one step
     iteration_tolerance: float = 1e-9  # relative velocity tolerance of the implicit step
@@ -92,14 +100,20 @@ class SolverOptions:
             lower_open=True,
         )
         check_real("solver.check_interval", self.check_interval, lower=self.dt, unit="s")
+        check_real("solver.settle_tolerance", self.settle_tolerance, lower=0.0, upper=1.0)
+        check_real(
+            "solver.settle_fraction_tolerance", self.settle_fraction_tolerance, lower=0.0, upper=1.0
+        )
+        check_integer("solver.settle_checks", self.settle_checks, lower=1, upper=1000)
         check_real("solver.min_steps_per_delay", self.min_steps_per_delay, lower=2.0)
         check_real("solver.surface_nodes_per_step", self.surface_nodes_per_step, lower=0.5)
         check_real(
             "solver.iteration_tolerance", self.iteration_tolerance, lower=0.0, lower_open=True
         )
         check_integer("solver.max_iterations", self.max_iterations, lower=1, upper=1000)
-        if not isinstance(self.early_stop, bool):
-            raise ParameterError("solver.early_stop", self.early_stop, "true or false")
+        for name in ("early_stop", "settle_stop"):
+            if not isinstance(getattr(self, name), bool):
+                raise ParameterError(f"solver.{name}", getattr(self, name), "true or false")
         self.check_memory(1)
 
     @property
@@ -128,6 +142,11 @@ class SolverOptions:
     @property
     def n_steps(self) -> int:
         return int(round(self.duration / self.dt))
+
+    @property
+    def check_steps(self) -> int:
+        """Steps per check interval."""
+        return max(1, int(round(self.check_interval / self.dt)))
 
     def check_point(self, omega0: float, nu: float, drillstring: DrillString) -> None:
         """Raise before any work if (ω0, ν) cannot be simulated with these options."""
@@ -226,6 +245,8 @@ class Simulator:
         )
         self._flags = np.zeros(n, dtype=np.int8)
         self._surface = np.empty(1)
+        blocks = self.options.n_steps // self.options.check_steps + 1
+        self._blocks = np.empty((blocks, layout.N_BLOCK))  # the settled-motion stop's record
         self._last = None
         self._kernel = kernel_for(
             self.law.parts,
@@ -274,7 +295,13 @@ class Simulator:
         opt[layout.O_WINDOW] = int(round(opts.window / opts.dt))
         opt[layout.O_EARLY] = int(opts.early_stop)
         opt[layout.O_MAX_ITER] = opts.max_iterations
-        opt[layout.O_CHECK] = max(1, int(round(opts.check_interval / opts.dt)))
+        opt[layout.O_CHECK] = opts.check_steps
+        opt[layout.O_SETTLE] = int(opts.settle_stop)
+        # blocks per half-window: the halves the settled-motion stop compares
+        opt[layout.O_SETTLE_HALF] = max(1, int(opt[layout.O_WINDOW] // (2 * opts.check_steps)))
+        opt[layout.O_SETTLE_CHECKS] = opts.settle_checks
+        par[layout.P_SETTLE_TOL] = opts.settle_tolerance
+        par[layout.P_SETTLE_FRACTION_TOL] = opts.settle_fraction_tolerance
         return par, opt, nodes, steady
 
     def _arguments(self, par, opt, metrics):
@@ -293,6 +320,7 @@ class Simulator:
             self._tob,
             self._flags,
             self._surface,
+            self._blocks,
             metrics,
         )
 

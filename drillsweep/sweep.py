@@ -273,6 +273,10 @@ _READ_ONLY_WHERE = (
     ("max_iterations", *_IMPLICIT),
     ("early_stop_tolerance", *_EARLY),
     ("check_interval", *_EARLY),
+    ("settle_stop", *_EARLY),
+    ("settle_tolerance", *_EARLY),
+    ("settle_fraction_tolerance", *_EARLY),
+    ("settle_checks", *_EARLY),
 )
 
 

@@ -283,6 +283,78 @@ def test_early_stop_never_changes_the_label(point, model):
     assert early == full
 
 
+# a limit cycle of each law (growing until about 45 s from the kick), and stick-slip with
+# bounce whose bit stays stuck for a whole half-window (ω0 = 0.5, ν = 2): the settled-
+# motion stop must end the first early, with the same label and amplitudes within the
+# check's 3 % (docs/model.md gives the largest change over the default maps), and must
+# not take the second's equal, motionless halves for a settled motion
+@pytest.mark.parametrize(
+    ("point", "model", "settles"),
+    [
+        (UNSTABLE, "original", True),
+        ((3.0, 0.3), "improved", True),
+        ((0.5, 2.0), "original", False),
+        ((0.5, 2.45), "original", False),
+    ],
+)
+def test_settled_motion_stops_early_with_its_label_and_metrics(point, model, settles):
+    settled, early = simulate_point(*point, model)
+    label, full = simulate_point(*point, model, settle_stop=False)
+    assert settled == label
+    assert full["early_stop"] == 0.0
+    if settles:
+        assert early["early_stop"] == 2.0
+        assert early["time_end"] < 55.0
+    else:
+        assert early["early_stop"] == 0.0
+    for high, low in (("rotation_speed_max", "rotation_speed_min"),
+                      ("depth_of_cut_max", "depth_of_cut_min")):  # fmt: skip
+        amplitude = full[high] - full[low]
+        assert abs((early[high] - early[low]) - amplitude) <= 0.03 * amplitude
+    for name in ("stick_fraction", "rest_fraction", "loose_fraction"):
+        assert abs(early[name] - full[name]) <= 0.03
+
+
+def test_settled_halves_are_told_from_a_growing_oscillation():
+    # statistics.settled on blocks recorded from a sine whose amplitude grows by a
+    # relative g per half-window: with 4 half-windows left, a drift of g is settled
+    # only when 4 g stays within the tolerance
+    from drillsweep.numerics.statistics import record_block, settled
+
+    check, half, tol = 100, 10, 0.01
+    t = np.arange(2 * half * check + 1) * 1e-3
+    flags = np.zeros(t.size, np.int8)
+    blocks = np.empty((2 * half, layout.N_BLOCK))
+    verdicts = {}
+    for growth in (0.0, 0.002, 0.02):
+        amplitude = 1.0 + growth * t / (half * check * 1e-3)
+        signal = 10.0 + amplitude * np.sin(2 * np.pi * t / 0.1)
+        for b in range(2 * half):
+            record_block(blocks, b, b * check + 1, (b + 1) * check, signal, signal, signal, flags)
+        verdicts[growth] = settled(blocks, 2 * half, half, 4.0, tol, 0.03)
+    assert verdicts == {0.0: True, 0.002: True, 0.02: False}
+    # each statistic lands at its index of layout.B_*, against numpy on the same states
+    speed, depth, velocity = np.sin(t), np.cos(t), t
+    flags[::7] = layout.F_STICK
+    flags[::5] |= layout.F_LOOSE
+    record_block(blocks, 0, 1, check, velocity, speed, depth, flags)
+    part = slice(1, check + 1)
+    stuck, loose = (flags & layout.F_STICK) > 0, (flags & layout.F_LOOSE) > 0
+    expected = {
+        layout.B_SPEED_MIN: speed[part].min(), layout.B_SPEED_MAX: speed[part].max(),
+        layout.B_SPEED_SUM: speed[part].sum(), layout.B_DEPTH_MIN: depth[part].min(),
+        layout.B_DEPTH_MAX: depth[part].max(), layout.B_DEPTH_SUM: depth[part].sum(),
+        layout.B_VEL_MIN: velocity[part].min(), layout.B_VEL_MAX: velocity[part].max(),
+        layout.B_VEL_SUM: velocity[part].sum(), layout.B_STICK: stuck[part].sum(),
+        layout.B_REST: 0, layout.B_LOOSE: loose[part].sum(),
+        layout.B_STICK_IN: (stuck[part] & ~stuck[:check]).sum(), layout.B_REST_IN: 0,
+        layout.B_LOOSE_IN: (loose[part] & ~loose[:check]).sum(), layout.B_COUNT: check,
+    }  # fmt: skip
+    assert sorted(expected) == list(range(layout.N_BLOCK))
+    for index, value in expected.items():
+        assert blocks[0, index] == pytest.approx(value, rel=1e-12), index
+
+
 def test_numerical_failure_is_a_status_not_an_exception():
     # far beyond the stability limit of the explicit-in-time scheme (dt ω ≈ 38 > √12)
     stiff = DrillString(axial_stiffness=1e12)

@@ -74,6 +74,13 @@ def test_a_refined_sweep_is_the_full_sweep_where_it_simulates_and_resumes(tmp_pa
         refined.rotation_speed_amplitude.values[simulated],
         full.rotation_speed_amplitude.values[simulated],
     )
+    # the linear theory's growth rate, refined on its sign: the full map's sign in every
+    # cell and its value where it was computed (the coarse lattice: every 4th row and
+    # column); the interpolation between is the unit test's below
+    rate, exact = refined.linear_growth_rate.values, full.linear_growth_rate.values
+    assert "adaptive refinement" in refined.linear_growth_rate.attrs["comment"]
+    np.testing.assert_array_equal(rate < 0, exact < 0)
+    assert (rate[..., ::4, ::4] == exact[..., ::4, ::4]).all()
     again, summary, _ = run(_config(tmp_path, "refined", *grid, "grid.refine=2"))
     assert summary.computed_points == 0  # every simulated point came from its tiles
     np.testing.assert_array_equal(again.inferred.values, refined.inferred.values)
@@ -121,3 +128,27 @@ def _config(tmp_path, name, *overrides):
 def test_refine_levels_are_validated_by_name(composer):
     with pytest.raises(ParameterError, match="grid.refine"):
         sweep_spec(composer(*FAST, "grid.refine=-1"))
+
+
+def test_refined_values_keep_the_sign_of_a_field_and_interpolate_the_rest():
+    # f = x² + y² − 0.4² on [-1, 1]²: its sign changes on a circle. Refinement on the sign
+    # must give every point of a 129 × 129 grid its sign, f itself where it computed it,
+    # and elsewhere f interpolated bilinearly: within h² (|f_xx| + |f_yy|) / 8 = h² / 2
+    # for the coarse lattice's spacing h, the widest rectangle it interpolates in
+    from drillsweep.refine import refine_values
+
+    n, levels = 129, 4
+    x = np.linspace(-1.0, 1.0, n)
+    field = x[:, None] ** 2 + x[None, :] ** 2 - 0.4**2
+
+    def compute(flat):
+        return field.ravel()[flat]
+
+    values, computed = refine_values(1, (n, n), levels, compute, lambda v: v < 0.0)
+    values, computed = values[0], computed[0]
+    assert np.array_equal(values < 0.0, field < 0.0)
+    assert np.array_equal(values[computed], field[computed])
+    coarse = (x[1] - x[0]) * 2**levels
+    assert np.max(np.abs(values - field)) <= 0.5 * coarse**2  # f'' = 2 in x and y
+    assert 0.0 < np.abs(values - field)[~computed].max()
+    assert computed.mean() < 0.4

@@ -17,6 +17,10 @@ decay_ceiling: 0.05           # ... and below this is stationary (labels.py)
 early_stop: true              # stop once the perturbation has died out
 early_stop_tolerance: 1.0e-4    # at most stationary_tolerance / 10
 check_interval: 1.0           # [s]
+settle_stop: true             # stop once the motion has settled (its window halves agree)
+settle_tolerance: 0.01        # extremes' drift, continued to the end of the run, / range
+settle_fraction_tolerance: 0.03   # means (/ range) and time fractions, half to half
+settle_checks: 3              # checks in a row
 min_steps_per_delay: 10.0     # dt <= t_n0 / this, checked before any work
 surface_nodes_per_step: 2.0
 iteration_tolerance: 1.0e-9

@@ -3,7 +3,7 @@
 ``kernel_for(law_parts, "linear_acceleration", "delay", key)`` returns a numba function
 
     simulate(par, opt, lp, rows, phases, pos, vel, ang, spd, dep, wob, tob, flags,
-             surface, metrics) -> status
+             surface, blocks, metrics) -> status
 
 that integrates eqs. 7-8 from the kicked uniform-drilling history, writes the histories
 (U, U̇, Φ, Φ̇, d, weight and torque on bit, flags) and the metrics into arrays its caller
@@ -14,12 +14,13 @@ formulation (``delay.py``, ``surface.py``) are closed over and inlined, so the s
 has no branch on any of them, and only the chosen combination is compiled.
 
 Compilation: the parts are inlined into the one compiled function (``inline="always"``),
-so they are compiled with the kernel's flags whatever was compiled before. The two
-helpers that are not (``rk4``'s stage and ``statistics.window_statistics``) state the
-kernel's flags themselves. Before, the delay formulation's Hermite interpolants were
-separate functions without the flags, and the kernel linked whichever version numba had
-compiled first: a process that had called them on their own computed another
-oscillation at (2.934, 1.099), not one equal to rounding. ``tests/test_kernel_cache.py`` compares
+so they are compiled with the kernel's flags whatever was compiled before. The helpers
+that are not (``rk4``'s stage and ``statistics``' ``window_statistics`` and ``settled``)
+state the kernel's flags themselves. Before, the delay formulation's Hermite
+interpolants were separate functions without the flags, and the kernel linked whichever
+version numba had compiled first: a process that had called them on their own computed
+another oscillation at (2.934, 1.099), not one equal to rounding.
+``tests/test_kernel_cache.py`` compares
 two processes with empty caches, one compiling the helpers first. The kernel is compiled
 without numba's reference-counted runtime (``_nrt=False``, a flag of numba's ``jit``
 that is not part of its documented API): it allocates nothing, and with the runtime on,
@@ -67,6 +68,9 @@ from .layout import (
     O_CHECK,
     O_EARLY,
     O_MAX_ITER,
+    O_SETTLE,
+    O_SETTLE_CHECKS,
+    O_SETTLE_HALF,
     O_STEPS,
     O_WINDOW,
     OK,
@@ -78,6 +82,8 @@ from .layout import (
     P_KICK,
     P_OMEGA0,
     P_PHI0,
+    P_SETTLE_FRACTION_TOL,
+    P_SETTLE_TOL,
     P_V0,
     P_W0,
 )
@@ -113,16 +119,19 @@ def _assemble(law, integrator, depth):
         integrator.remember,
     )
     start_watch, watch = statistics.start_watch, statistics.watch
+    start_block, accumulate = statistics.start_block, statistics.accumulate
+    store_block, settled = statistics.store_block, statistics.settled
     window_statistics, resolve = statistics.window_statistics, contacts.resolve
 
-    def simulate(par, opt, lp, rows, phases, pos, vel, ang, spd, dep, wob, tob, flags, surface, metrics):  # fmt: skip  # noqa: E501
+    def simulate(par, opt, lp, rows, phases, pos, vel, ang, spd, dep, wob, tob, flags, surface, blocks, metrics):  # fmt: skip  # noqa: E501
         """Integrate from the kicked uniform-drilling history; write histories and metrics.
 
         Arrays (float64 unless stated): ``par`` (layout.N_PAR,), ``opt`` int64
         (layout.N_OPT,), ``lp`` the law's constants, ``rows`` (7, K) its row table,
         ``phases`` (2, K) its phases, ``pos``/``vel``/``ang``/``spd``/``dep``/``wob``/``tob``
         (n_steps+1,) U, U̇, Φ, Φ̇, d, W, T, ``flags`` int8 (n_steps+1,), ``surface`` (M,),
-        ``metrics`` (N_METRICS,). Returns a status code.
+        ``blocks`` (n_steps // check interval + 1, N_BLOCK) scratch of the settled-motion
+        stop, ``metrics`` (N_METRICS,). Returns a status code.
         """
         dt = par[P_DT]
         n_steps = opt[O_STEPS]
@@ -164,8 +173,15 @@ def _assemble(law, integrator, depth):
         n_end = n_steps
         window = opt[O_WINDOW]
         check = opt[O_CHECK]
-        watch_state = start_watch(check)
-        events = 0
+        # both early stops read the statistics of each check interval (a block), which
+        # the loop accumulates; the settled-motion stop (statistics.settled) keeps them
+        watch_state = start_watch()
+        settle = opt[O_SETTLE] != 0
+        settle_half, settle_checks = opt[O_SETTLE_HALF], opt[O_SETTLE_CHECKS]
+        to_block, block, agreeing = (check if early_stop else -1), 0, 0
+        acc = start_block()
+        before = 0  # the flags of the state before
+        inv_half_steps = 1.0 / (settle_half * check)
         max_lag = 0.0
         evaluations = 0
         for i in range(n_steps):
@@ -233,24 +249,42 @@ def _assemble(law, integrator, depth):
             if d1 <= 0.0:
                 flag |= F_LOOSE
             flags[i + 1] = flag
-            if flag & (F_STICK | F_LOOSE) and not flags[i] & (F_STICK | F_LOOSE):
-                events += 1
             j_lag, lower_node, lower_old, max_lag = commit_depth(
                 par, surface, p0_, u0_, p1, u1, j_new, lag, j_lag, lower_node, lower_old,
                 max_lag,
             )  # fmt: skip
             advance(lp, rows, phases, p1 - p0_, dep[i])
 
-            # ---- early stop: the perturbation has died out in both motions
-            deviation = max(abs(w1 - omega0) * inv_omega0, abs(d1 - d0) * inv_d0)
-            watch_state, stop = watch(
-                watch_state, deviation, check, early_stop, events, par[P_EARLY_TOL]
-            )
-            if stop:
-                n_end = i + 1
-                window = EARLY_STOP_BLOCKS * check
-                metrics[M_EARLY_STOP] = 1.0
-                break
+            # ---- early stop: the perturbation has died out in both motions, or the
+            # motion has settled; tested at the end of every check interval
+            if early_stop:
+                acc = accumulate(acc, w1, d1, v1, flag, before)
+                before = flag
+            to_block -= 1
+            if to_block == 0:
+                to_block = check
+                watch_state, stop = watch(
+                    watch_state, acc, omega0, d0, inv_omega0, inv_d0, par[P_EARLY_TOL]
+                )
+                if stop:
+                    n_end = i + 1
+                    window = EARLY_STOP_BLOCKS * check
+                    metrics[M_EARLY_STOP] = 1.0
+                    break
+                store_block(blocks, block, acc)
+                acc = start_block()
+                block += 1
+                if settle and block >= 2 * settle_half and i + 1 >= window:
+                    left = max(1.0, (n_steps - i - 1) * inv_half_steps)
+                    if settled(blocks, block, settle_half, left, par[P_SETTLE_TOL],
+                               par[P_SETTLE_FRACTION_TOL]):  # fmt: skip
+                        agreeing += 1
+                    else:
+                        agreeing = 0
+                    if agreeing >= settle_checks:
+                        n_end = i + 1
+                        metrics[M_EARLY_STOP] = 2.0
+                        break
 
         metrics[M_STEPS] = n_end
         metrics[M_WINDOW] = window * dt

@@ -14,11 +14,13 @@ P_W0, P_V0, P_OMEGA0, P_PHI0, P_BLADES, P_DT, P_KICK = 6, 7, 8, 9, 10, 11, 12
 P_NODE_SPACING, P_EARLY_TOL, P_ITER_TOL, P_AXIAL_KICK = 13, 14, 15, 16
 P_INV_MASS, P_INV_INERTIA, P_NODES_PER_RAD = 17, 18, 19  # 1/M, 1/I, 1/node spacing
 P_REST_PROPORTIONAL = 20  # 1: friction torque at axial rest α T_f; 0: the full T_f
-N_PAR = 21
+P_SETTLE_TOL, P_SETTLE_FRACTION_TOL = 21, 22  # tolerances of the settled-motion stop
+N_PAR = 23
 
 # ---- integer options -------------------------------------------------------------------
 O_STEPS, O_WINDOW, O_EARLY, O_MAX_ITER, O_CHECK = range(5)
-N_OPT = 5
+O_SETTLE, O_SETTLE_HALF, O_SETTLE_CHECKS = 5, 6, 7  # on/off, blocks per half, checks in a row
+N_OPT = 8
 
 # ---- status codes (names and meanings in outputs.STATUSES) --------------------------------
 OK, NONFINITE, OUT_OF_RANGE, DELAY_NOT_FOUND = range(4)
@@ -26,6 +28,14 @@ assert len(STATUS_NAMES) == 4
 
 # ---- per-step flags ----------------------------------------------------------------------
 F_STICK, F_REST, F_LOOSE = 1, 2, 4
+
+# ---- statistics of one check interval (a block), the settled-motion stop's record ------------
+B_SPEED_MIN, B_SPEED_MAX, B_SPEED_SUM = 0, 1, 2
+B_DEPTH_MIN, B_DEPTH_MAX, B_DEPTH_SUM = 3, 4, 5
+B_VEL_MIN, B_VEL_MAX, B_VEL_SUM = 6, 7, 8
+B_STICK, B_REST, B_LOOSE = 9, 10, 11  # steps in stick, at axial rest, out of contact
+B_STICK_IN, B_REST_IN, B_LOOSE_IN, B_COUNT = 12, 13, 14, 15  # entries into each; steps
+N_BLOCK = 16
 
 # ---- metrics: indices from the table of outputs --------------------------------------------
 M_STEPS = METRIC_INDEX["steps"]

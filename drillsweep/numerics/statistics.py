@@ -1,14 +1,32 @@
-"""What a run reports: window statistics over its end, and the early-stop test.
+"""What a run reports: window statistics over its end, and the two early-stop tests.
 
-Early stop: once no stick and no loss of contact has occurred, and the largest relative
-deviation from stationary drilling over each of the last ``EARLY_STOP_BLOCKS`` check
-intervals has fallen from one interval to the next, the last below the early-stop
-tolerance, the run stops; its statistics then cover those intervals.
+Early stop of a perturbation that dies out: once no stick and no loss of contact has
+occurred, and the largest relative deviation from stationary drilling over each of the
+last ``EARLY_STOP_BLOCKS`` check intervals has fallen from one interval to the next, the
+last below the early-stop tolerance, the run stops; its statistics then cover those
+intervals. Early stop of a settled motion: below.
 """
 
+import numpy as np
 from numba import njit
 
 from .layout import (
+    B_COUNT,
+    B_DEPTH_MAX,
+    B_DEPTH_MIN,
+    B_DEPTH_SUM,
+    B_LOOSE,
+    B_LOOSE_IN,
+    B_REST,
+    B_REST_IN,
+    B_SPEED_MAX,
+    B_SPEED_MIN,
+    B_SPEED_SUM,
+    B_STICK,
+    B_STICK_IN,
+    B_VEL_MAX,
+    B_VEL_MIN,
+    B_VEL_SUM,
     F_LOOSE,
     F_REST,
     F_STICK,
@@ -39,34 +57,29 @@ EARLY_STOP_BLOCKS = 3
 
 
 @njit(inline="always", error_model="numpy")
-def start_watch(check):
-    """State of the early-stop test: (steps to the next test, last interval's maximum,
-    this interval's maximum, intervals in a row with a falling maximum)."""
-    return check, 1e300, 0.0, 0
+def start_watch():
+    """State of the early-stop test: (last interval's maximum deviation, intervals in a row
+    with a falling maximum, entries into stick or out of contact so far)."""
+    return 1e300, 0, 0
 
 
 @njit(inline="always", error_model="numpy")
-def watch(state, deviation, check, early_stop, events, tolerance):
-    """Take one step's deviation; returns (state, whether the run stops here)."""
-    to_check, previous_block, block_max, decaying_blocks = state
-    if deviation > block_max:
-        block_max = deviation
-    to_check -= 1
-    stop = False
-    if to_check == 0:
-        to_check = check
-        decaying_blocks = decaying_blocks + 1 if block_max < previous_block else 0
-        if (
-            early_stop
-            and events == 0
-            and decaying_blocks >= EARLY_STOP_BLOCKS
-            and block_max < tolerance
-        ):
-            stop = True
-        else:
-            previous_block = block_max
-            block_max = 0.0
-    return (to_check, previous_block, block_max, decaying_blocks), stop
+def watch(state, acc, omega0, d0, inv_omega0, inv_d0, tolerance):
+    """Take one check interval's statistics (``accumulate``); returns (state, whether the
+    run stops here).
+
+    The interval's largest deviation max(|Φ̇ − Ω0|/Ω0, |d − d0|/d0) is taken from its
+    extremes, the largest of max − Ω0 and Ω0 − min: rounding is monotonic, so this is
+    the largest of the per-state deviations to the last bit.
+    """
+    previous_block, decaying_blocks, events = state
+    deviation_speed = max(acc[1] - omega0, omega0 - acc[0]) * inv_omega0
+    deviation_depth = max(acc[4] - d0, d0 - acc[3]) * inv_d0
+    block_max = max(deviation_speed, deviation_depth)
+    events += acc[12] + acc[14]  # entries into stick, out of contact
+    decaying_blocks = decaying_blocks + 1 if block_max < previous_block else 0
+    stop = events == 0 and decaying_blocks >= EARLY_STOP_BLOCKS and block_max < tolerance
+    return (block_max, decaying_blocks, events), stop
 
 
 @njit(error_model="numpy", _nrt=False, fastmath=CONTRACT)
@@ -127,3 +140,119 @@ def window_statistics(par, window, n_end, pos, vel, spd, dep, flags, d0, metrics
     # the rate at which the hole deepens (never negative); the bit's own mean velocity,
     # which a window ending in a bounce makes negative, is axial_velocity_mean
     metrics[M_PENETRATION_RATE] = (hole - hole_start) / span if span > 0 else 0.0
+
+
+# ---- the settled-motion stop ------------------------------------------------------------
+# A run that neither dies out nor ends in its first half-windows is a motion of its own:
+# a limit cycle, stick-slip, bit-bounce, or a wandering motion. The kernel accumulates the
+# statistics of every check interval (a block) as it steps (``accumulate``); once
+# two half-windows of blocks lie behind it, it compares them (``settled``). When their
+# extremes agree so closely that the drift from one half to the next, continued to the
+# end of the run, stays within the tolerance, and their means and time fractions agree
+# within theirs, for ``settle_checks`` checks in a row, the motion has settled: the run
+# stops, and its window statistics cover the last window, as at the end of a full run.
+
+
+@njit(inline="always", error_model="numpy")
+def start_block():
+    """Empty statistics of a block: the extremes and sums of Φ̇, d and U̇, then the steps
+    in stick, at rest and loose, the entries into each, and the steps (``layout.B_*``)."""
+    return (
+        1e300, -1e300, 0.0, 1e300, -1e300, 0.0, 1e300, -1e300, 0.0, 0, 0, 0, 0, 0, 0, 0
+    )  # fmt: skip
+
+
+@njit(inline="always", error_model="numpy")
+def accumulate(acc, s, d, v, f, before):
+    """The block's statistics with one more state (Φ̇, d, U̇, flags; flags of the state
+    before). Taken in the step loop, where these independent operations cost next to
+    nothing beside the step's chain of dependent ones."""
+    (s_min, s_max, s_sum, d_min, d_max, d_sum, v_min, v_max, v_sum,
+     n_stick, n_rest, n_loose, in_stick, in_rest, in_loose, count) = acc  # fmt: skip
+    entered = f & ~before
+    return (
+        min(s_min, s), max(s_max, s), s_sum + s, min(d_min, d), max(d_max, d), d_sum + d,
+        min(v_min, v), max(v_max, v), v_sum + v,
+        n_stick + (f & F_STICK), n_rest + ((f & F_REST) >> 1), n_loose + ((f & F_LOOSE) >> 2),
+        in_stick + (entered & F_STICK), in_rest + ((entered & F_REST) >> 1),
+        in_loose + ((entered & F_LOOSE) >> 2), count + 1,
+    )  # fmt: skip
+
+
+@njit(inline="always", error_model="numpy")
+def store_block(blocks, b, acc):
+    """Write a block's statistics into ``blocks[b]``."""
+    row = blocks[b]  # in the order of layout.B_* (tests/test_kernel.py checks it)
+    row[0], row[1], row[2], row[3] = acc[0], acc[1], acc[2], acc[3]
+    row[4], row[5], row[6], row[7] = acc[4], acc[5], acc[6], acc[7]
+    row[8], row[9], row[10], row[11] = acc[8], acc[9], acc[10], acc[11]
+    row[12], row[13], row[14], row[15] = acc[12], acc[13], acc[14], acc[15]
+
+
+@njit(error_model="numpy", _nrt=False, fastmath=CONTRACT)
+def record_block(blocks, b, first, last, vel, spd, dep, flags):
+    """Statistics of the states first..last (inclusive, first > 0) into ``blocks[b]``: the
+    kernel's accumulation, over stored histories."""
+    acc = start_block()
+    for k in range(first, last + 1):
+        acc = accumulate(acc, spd[k], dep[k], vel[k], np.int64(flags[k]), np.int64(flags[k - 1]))
+    store_block(blocks, b, acc)
+
+
+@njit(inline="always", error_model="numpy")
+def _half(blocks, first, end):
+    """Aggregate statistics of blocks first..end-1: extremes, means, time fractions."""
+    s_min, s_max, s_sum = 1e300, -1e300, 0.0
+    d_min, d_max, d_sum = 1e300, -1e300, 0.0
+    v_min, v_max, v_sum = 1e300, -1e300, 0.0
+    n_stick, n_rest, n_loose, count = 0.0, 0.0, 0.0, 0.0
+    in_stick, in_rest, in_loose = 0.0, 0.0, 0.0
+    for b in range(first, end):
+        row = blocks[b]
+        s_min, s_max = min(s_min, row[B_SPEED_MIN]), max(s_max, row[B_SPEED_MAX])
+        d_min, d_max = min(d_min, row[B_DEPTH_MIN]), max(d_max, row[B_DEPTH_MAX])
+        v_min, v_max = min(v_min, row[B_VEL_MIN]), max(v_max, row[B_VEL_MAX])
+        s_sum += row[B_SPEED_SUM]
+        d_sum += row[B_DEPTH_SUM]
+        v_sum += row[B_VEL_SUM]
+        n_stick += row[B_STICK]
+        n_rest += row[B_REST]
+        n_loose += row[B_LOOSE]
+        in_stick += row[B_STICK_IN]
+        in_rest += row[B_REST_IN]
+        in_loose += row[B_LOOSE_IN]
+        count += row[B_COUNT]
+    return (
+        s_min, s_max, s_sum / count, d_min, d_max, d_sum / count, v_min, v_max, v_sum / count,
+        n_stick / count, n_rest / count, n_loose / count, in_stick, in_rest, in_loose,
+    )  # fmt: skip
+
+
+@njit(error_model="numpy", _nrt=False, fastmath=CONTRACT)
+def settled(blocks, end, half, extrapolation, tol, fraction_tol):
+    """Whether the halves ``end-2·half..end-half-1`` and ``end-half..end-1`` of the
+    recorded blocks show one motion.
+
+    Per variable (Φ̇, d, U̇), with r the larger of the halves' ranges: the extremes move
+    by at most ``tol`` r / ``extrapolation`` (the number of half-windows left in the run,
+    at least 1: the drift continued to the end of the run stays within ``tol`` r), the
+    means by at most ``fraction_tol`` r; the stick, rest and loss-of-contact fractions
+    by at most ``fraction_tol``, and each occurs in neither half or is entered at least
+    twice in each (a bit that sticks once through a half is building up twist, not
+    repeating a cycle).
+    """
+    a = _half(blocks, end - 2 * half, end - half)
+    b = _half(blocks, end - half, end)
+    for var in range(3):
+        low, high, mean = 3 * var, 3 * var + 1, 3 * var + 2
+        spread = max(a[high] - a[low], b[high] - b[low])
+        if extrapolation * max(abs(a[low] - b[low]), abs(a[high] - b[high])) > tol * spread:
+            return False
+        if abs(a[mean] - b[mean]) > fraction_tol * spread:
+            return False
+    for k in range(9, 12):
+        if abs(a[k] - b[k]) > fraction_tol:
+            return False
+        if (a[k] > 0.0 or b[k] > 0.0) and min(a[k + 3], b[k + 3]) < 2.0:
+            return False
+    return True
