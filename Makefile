@@ -52,7 +52,7 @@ $(BENCH_STAMP): $(STAMP)
 	$(PY) -m pip install --quiet --quiet -e '.[dev,bench]'
 	touch $(BENCH_STAMP)
 
-bench: $(BENCH_STAMP) ## run the benchmarks (about 30 min), write results/bench.json
+bench: $(BENCH_STAMP) ## run the benchmarks (about 15 min), write results/bench.json
 	$(PY) benchmarks/kernel_floor.py results/bench.json
 	$(PY) benchmarks/compile_time.py results/bench.json
 	$(PY) benchmarks/peer_jitcdde.py results/bench.json

@@ -11,6 +11,14 @@ computed with the same code: the headline is only a headline if it is the same m
 The machines are virtual: the share of CPU time the host took for other guests during
 the run ("steal", from /proc/stat) is recorded beside the wall time, since a wall time
 is only comparable between runs with similar steal.
+
+Beside it, the floor-based limit of the same run: the floor loop of
+``kernel_floor.py`` (no physics, the same state and delayed look-up) is timed in this
+process just before the sweep, and points × mean steps per point × its ns per step ÷
+the 2 workers is the time the maps' first runs would take if every step cost the floor.
+It leaves out what the label check adds (the candidate cells run again at dt/2 and with
+a perturbed kick), process start-up and writing the maps; ``wall_over_floor_limit`` is
+the ratio.
 """
 
 import subprocess
@@ -21,11 +29,13 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
+from kernel_floor import floor_ns_per_step
 from report import write_section
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = ("original", "improved")
-TARGET_S = 300.0
+TARGET_S = 120.0  # the speed issue's target for both maps with the label check
+WORKERS = 2  # conf/parallel/local.yaml
 
 
 def _cpu_times() -> np.ndarray | None:
@@ -45,6 +55,7 @@ def _steal_share(before, after) -> float | None:
 
 
 def run() -> dict:
+    floor_ns = floor_ns_per_step()
     with tempfile.TemporaryDirectory() as tmp:
         command = [
             sys.executable,
@@ -86,6 +97,11 @@ def run() -> dict:
                 results["models"][model] = entry
     points = results["grid_points_per_model"] * len(MODELS)
     results["points_per_second"] = points / wall
+    steps = sum(entry["mean_steps_per_point"] for entry in results["models"].values())
+    limit = results["grid_points_per_model"] * steps * floor_ns * 1e-9 / WORKERS
+    results["floor_ns_per_step"] = floor_ns
+    results["floor_limit_seconds"] = limit
+    results["wall_over_floor_limit"] = wall / limit
     return results
 
 
@@ -95,6 +111,11 @@ def main() -> None:
         f"Fig. 5, both models, {results['grid_points_per_model']} points each at "
         f"dt = {results['dt_s'] * 1e3:g} ms: {results['wall_seconds']:.0f} s wall "
         f"({results['points_per_second']:.0f} points/s; target < {TARGET_S:.0f} s)"
+    )
+    print(
+        f"  floor-based limit of the maps' first runs: {results['floor_limit_seconds']:.0f} s "
+        f"({results['floor_ns_per_step']:.0f} ns per step); wall / limit "
+        f"{results['wall_over_floor_limit']:.1f}"
     )
     if results["cpu_steal_share"] is not None:
         print(f"  CPU steal by the host during the run: {results['cpu_steal_share']:.0%}")

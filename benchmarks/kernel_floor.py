@@ -102,6 +102,18 @@ def _floor(n_steps, dt, omega0, v0, phi0, feedback, chips, phases, pos, vel, ang
     return dep[n_steps]
 
 
+def floor_ns_per_step(repeats: int = 51, duration: float = 60.0) -> float:
+    """The floor loop alone (with feedback), best of ``repeats`` runs [ns per step]."""
+    options = SolverOptions(duration=duration, window=10.0, early_stop=False)
+    steps = options.n_steps
+    buffers = [np.empty(steps + 1) for _ in range(5)]
+    steady = Simulator(options=options)._pack(*POINT)[3]
+    args = (steps, options.dt, steady.rotation_speed, steady.feed_velocity,
+            steady.twist_offset, True, NO_ROWS, np.zeros(0), *buffers)  # fmt: skip
+    _floor(*args)
+    return best_of(lambda: _floor(*args), repeats) / steps * 1e9
+
+
 def run(repeats: int = 301, duration: float = 60.0) -> dict:
     if repeats < 5:
         raise ValueError(f"repeats = {repeats}: at least 5 rounds (one per fifth)")
