@@ -61,7 +61,9 @@ def run() -> dict:
                     "cells_stopped_by_settling": int(stopped.sum()),
                     "steps_ratio": float(settled.steps.sum() / full.steps.sum()),
                     "mean_end_of_settled_runs_s": float(
-                        settled.steps.values[stopped].mean() * 1e-3 if stopped.any() else 0.0
+                        settled.steps.values[stopped].mean() * settled.attrs["solver_dt"]
+                        if stopped.any()
+                        else 0.0
                     ),
                     "largest_changes": _changes(settled, full),
                 }

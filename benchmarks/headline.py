@@ -13,10 +13,11 @@ the run ("steal", from /proc/stat) is recorded beside the wall time, since a wal
 is only comparable between runs with similar steal.
 
 Beside it, the floor-based limit of the same run: the floor loop of
-``kernel_floor.py`` (no physics, the same state and delayed look-up) is timed in this
-process just before the sweep, and points × mean steps per point × its ns per step ÷
-the 2 workers is the time the maps' first runs would take if every step cost the floor.
-It leaves out what the label check adds (the candidate cells run again at dt/2 and with
+``kernel_floor.py`` (no physics, the same state and delayed look-up; with the improved
+law's row phases for that model) is timed in this process just before the sweep, and
+points × mean steps per point × its ns per step ÷ the 2 workers, summed over the
+models, is the time the maps' first runs would take if every step cost the floor. It
+leaves out what the label check adds (the candidate cells run again at dt/2 and with
 a perturbed kick), process start-up and writing the maps; ``wall_over_floor_limit`` is
 the ratio.
 """
@@ -55,7 +56,7 @@ def _steal_share(before, after) -> float | None:
 
 
 def run() -> dict:
-    floor_ns = floor_ns_per_step()
+    floor_ns = {model: floor_ns_per_step(model) for model in MODELS}
     with tempfile.TemporaryDirectory() as tmp:
         command = [
             sys.executable,
@@ -97,8 +98,8 @@ def run() -> dict:
                 results["models"][model] = entry
     points = results["grid_points_per_model"] * len(MODELS)
     results["points_per_second"] = points / wall
-    steps = sum(entry["mean_steps_per_point"] for entry in results["models"].values())
-    limit = results["grid_points_per_model"] * steps * floor_ns * 1e-9 / WORKERS
+    steps_ns = sum(results["models"][m]["mean_steps_per_point"] * floor_ns[m] for m in MODELS)
+    limit = results["grid_points_per_model"] * steps_ns * 1e-9 / WORKERS
     results["floor_ns_per_step"] = floor_ns
     results["floor_limit_seconds"] = limit
     results["wall_over_floor_limit"] = wall / limit
@@ -114,7 +115,8 @@ def main() -> None:
     )
     print(
         f"  floor-based limit of the maps' first runs: {results['floor_limit_seconds']:.0f} s "
-        f"({results['floor_ns_per_step']:.0f} ns per step); wall / limit "
+        f"(floor {results['floor_ns_per_step']['original']:.0f} and "
+        f"{results['floor_ns_per_step']['improved']:.0f} ns per step); wall / limit "
         f"{results['wall_over_floor_limit']:.1f}"
     )
     if results["cpu_steal_share"] is not None:

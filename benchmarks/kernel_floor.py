@@ -102,14 +102,19 @@ def _floor(n_steps, dt, omega0, v0, phi0, feedback, chips, phases, pos, vel, ang
     return dep[n_steps]
 
 
-def floor_ns_per_step(repeats: int = 51, duration: float = 60.0) -> float:
-    """The floor loop alone (with feedback), best of ``repeats`` runs [ns per step]."""
+def floor_ns_per_step(model: str = "original", repeats: int = 51, duration: float = 60.0):
+    """The floor loop alone (with feedback; with the row phases for the improved law),
+    best of ``repeats`` runs [ns per step]."""
     options = SolverOptions(duration=duration, window=10.0, early_stop=False)
     steps = options.n_steps
     buffers = [np.empty(steps + 1) for _ in range(5)]
-    steady = Simulator(options=options)._pack(*POINT)[3]
+    sim = Simulator(options=options)
+    steady = sim._pack(*POINT)[3]
+    chips = NO_ROWS
+    if model == "improved":
+        chips = make_law("improved").row_tables(sim.drillstring)[3] / steady.depth_of_cut
     args = (steps, options.dt, steady.rotation_speed, steady.feed_velocity,
-            steady.twist_offset, True, NO_ROWS, np.zeros(0), *buffers)  # fmt: skip
+            steady.twist_offset, True, chips, np.zeros(chips.shape[0]), *buffers)  # fmt: skip
     _floor(*args)
     return best_of(lambda: _floor(*args), repeats) / steps * 1e9
 

@@ -150,7 +150,8 @@ def build_map(
             data["linear_growth_rate"][2]["comment"] = (
                 f"adaptive refinement ({spec.refine} levels) on its sign: computed where the "
                 "sign changes and on a coarse lattice, elsewhere interpolated bilinearly "
-                "between computed values of one sign (maps._linear_growth_rates)"
+                "between computed values of one sign; read its sign, not its value "
+                "(maps._refined_growth_rates)"
             )
     solver = dataclasses.asdict(spec.physics.solver)
     for axis in spec.axes:  # a solver option that is an axis is a coordinate, not one value

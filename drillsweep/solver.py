@@ -29,6 +29,7 @@ INTEGRATORS = tuple(numerics_kernel.INTEGRATORS)  # the parts the kernel is asse
 DEPTH_FORMULATIONS = tuple(numerics_kernel.FORMULATIONS)
 # the readings of T_f H(U̇) in eq. 8 for a bit at axial rest (numerics/contacts.py)
 REST_TORQUES = ("proportional", "full")
+SETTLE_BLOCKS_PER_WINDOW = 100  # check intervals per window at most, with settle_stop
 
 
 @dataclass(frozen=True)
@@ -114,27 +115,45 @@ class SolverOptions:
         for name in ("early_stop", "settle_stop"):
             if not isinstance(getattr(self, name), bool):
                 raise ParameterError(f"solver.{name}", getattr(self, name), "true or false")
+        if self.early_stop and self.settle_stop:
+            # the settled-motion test reads every check interval of the last window at
+            # every check, a cost that grows as 1 / check_interval²
+            shortest = self.window / SETTLE_BLOCKS_PER_WINDOW
+            if self.check_interval < shortest * (1.0 - 1e-12):
+                raise ParameterError(
+                    "solver.check_interval",
+                    self.check_interval,
+                    f">= solver.window / {SETTLE_BLOCKS_PER_WINDOW} = {shortest:g} while "
+                    "solver.settle_stop is true (or set solver.settle_stop=false)",
+                    "s",
+                )
         self.check_memory(1)
 
     @property
+    def bytes_per_step(self) -> float:
+        """Buffer bytes per step: seven float64 histories, the flags, and the share of
+        a check interval's statistics (the settled-motion stop's record)."""
+        return 7 * 8 + 1 + 8 * layout.N_BLOCK * self.dt / self.check_interval
+
+    @property
     def buffer_bytes(self) -> float:
-        """Bytes of the buffers one run keeps: seven float64 histories and the flags.
+        """Bytes of the buffers one run keeps (``bytes_per_step``).
 
         Computed in floating point, so that a step far too small for the duration is
         refused by ``check_memory`` rather than overflowing an integer.
         """
-        return (7 * 8 + 1) * (self.duration / self.dt + 1.0)
+        return self.bytes_per_step * (self.duration / self.dt + 1.0)
 
     def check_memory(self, workers: int) -> None:
         """Raise unless ``workers`` runs' buffers fit in half of this machine's memory."""
         budget = 0.5 * _physical_memory() / workers
         if self.buffer_bytes > budget:
-            longest = budget / (7 * 8 + 1) * self.dt
+            longest = budget / self.bytes_per_step * self.dt
             raise ParameterError(
                 "solver.duration",
                 self.duration,
                 f"<= {longest:.4g} s at dt = {self.dt:g} s with {workers} worker(s): a run keeps "
-                f"{7 * 8 + 1} bytes per step, and the runs must fit in half of the "
+                f"{self.bytes_per_step:.0f} bytes per step, and the runs must fit in half of the "
                 f"{_physical_memory() / 2**30:.0f} GiB of memory",
                 "s",
             )
@@ -297,8 +316,9 @@ class Simulator:
         opt[layout.O_MAX_ITER] = opts.max_iterations
         opt[layout.O_CHECK] = opts.check_steps
         opt[layout.O_SETTLE] = int(opts.settle_stop)
-        # blocks per half-window: the halves the settled-motion stop compares
-        opt[layout.O_SETTLE_HALF] = max(1, int(opt[layout.O_WINDOW] // (2 * opts.check_steps)))
+        # check intervals per half-window, rounded up: the two halves the settled-motion
+        # stop compares cover at least the window its statistics then report
+        opt[layout.O_SETTLE_HALF] = max(1, -(-int(opt[layout.O_WINDOW]) // (2 * opts.check_steps)))
         opt[layout.O_SETTLE_CHECKS] = opts.settle_checks
         par[layout.P_SETTLE_TOL] = opts.settle_tolerance
         par[layout.P_SETTLE_FRACTION_TOL] = opts.settle_fraction_tolerance

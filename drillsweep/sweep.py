@@ -267,6 +267,10 @@ def _with_values(physics: Physics, values: dict, solver_factors=()) -> Physics:
 _SURFACE = ("solver.depth_of_cut = surface", lambda s: s.depth_of_cut == "surface")
 _IMPLICIT = ("solver.integrator = linear_acceleration", lambda s: s.integrator != "rk4")
 _EARLY = ("solver.early_stop = true", lambda s: s.early_stop)
+_SETTLE = (
+    "solver.early_stop and solver.settle_stop are true",
+    lambda s: s.early_stop and s.settle_stop,
+)
 _READ_ONLY_WHERE = (
     ("surface_nodes_per_step", *_SURFACE),
     ("iteration_tolerance", *_IMPLICIT),
@@ -274,9 +278,9 @@ _READ_ONLY_WHERE = (
     ("early_stop_tolerance", *_EARLY),
     ("check_interval", *_EARLY),
     ("settle_stop", *_EARLY),
-    ("settle_tolerance", *_EARLY),
-    ("settle_fraction_tolerance", *_EARLY),
-    ("settle_checks", *_EARLY),
+    ("settle_tolerance", *_SETTLE),
+    ("settle_fraction_tolerance", *_SETTLE),
+    ("settle_checks", *_SETTLE),
 )
 
 

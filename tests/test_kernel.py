@@ -315,10 +315,25 @@ def test_settled_motion_stops_early_with_its_label_and_metrics(point, model, set
         assert abs(early[name] - full[name]) <= 0.03
 
 
+def test_a_settled_stop_compares_at_least_the_window_it_reports():
+    # a check interval that does not divide the 20 s window in halves (6 s): the halves
+    # compared must cover the window whose statistics the stop reports, else its oldest
+    # part goes untested (with 2 × 6 s halves the amplitude came out 7.9 % off here)
+    options = {"check_interval": 6.0, "settle_checks": 1}
+    settled, early = simulate_point(4.0, 0.8, "original", **options)
+    label, full = simulate_point(4.0, 0.8, "original", settle_stop=False, **options)
+    assert settled == label and early["early_stop"] == 2.0
+    amplitude = full["rotation_speed_max"] - full["rotation_speed_min"]
+    assert abs(early["rotation_speed_max"] - early["rotation_speed_min"] - amplitude) <= (
+        0.03 * amplitude
+    )
+
+
 def test_settled_halves_are_told_from_a_growing_oscillation():
-    # statistics.settled on blocks recorded from a sine whose amplitude grows by a
-    # relative g per half-window: with 4 half-windows left, a drift of g is settled
-    # only when 4 g stays within the tolerance
+    # statistics.settled on blocks recorded from a sine of amplitude A about 10 whose
+    # amplitude grows by a relative g per half-window: its extremes drift by A g from one
+    # half to the next, against the allowed tol × range / (half-windows left) = tol 2A / k,
+    # so with tol = 1 % it is settled for g <= 0.005 with k = 4 left, g <= 0.01 with k = 2
     from drillsweep.numerics.statistics import record_block, settled
 
     check, half, tol = 100, 10, 0.01
@@ -326,28 +341,33 @@ def test_settled_halves_are_told_from_a_growing_oscillation():
     flags = np.zeros(t.size, np.int8)
     blocks = np.empty((2 * half, layout.N_BLOCK))
     verdicts = {}
-    for growth in (0.0, 0.002, 0.02):
+    for growth in (0.0, 0.004, 0.006, 0.011):
         amplitude = 1.0 + growth * t / (half * check * 1e-3)
         signal = 10.0 + amplitude * np.sin(2 * np.pi * t / 0.1)
         for b in range(2 * half):
             record_block(blocks, b, b * check + 1, (b + 1) * check, signal, signal, signal, flags)
-        verdicts[growth] = settled(blocks, 2 * half, half, 4.0, tol, 0.03)
-    assert verdicts == {0.0: True, 0.002: True, 0.02: False}
+        verdicts[growth] = tuple(settled(blocks, 2 * half, half, k, tol, 0.03) for k in (4.0, 2.0))
+    assert verdicts == {
+        0.0: (True, True), 0.004: (True, True), 0.006: (False, True), 0.011: (False, False)
+    }  # fmt: skip
     # each statistic lands at its index of layout.B_*, against numpy on the same states
     speed, depth, velocity = np.sin(t), np.cos(t), t
     flags[::7] = layout.F_STICK
     flags[::5] |= layout.F_LOOSE
+    flags[1::3] |= layout.F_REST
     record_block(blocks, 0, 1, check, velocity, speed, depth, flags)
     part = slice(1, check + 1)
     stuck, loose = (flags & layout.F_STICK) > 0, (flags & layout.F_LOOSE) > 0
+    resting = (flags & layout.F_REST) > 0
     expected = {
         layout.B_SPEED_MIN: speed[part].min(), layout.B_SPEED_MAX: speed[part].max(),
         layout.B_SPEED_SUM: speed[part].sum(), layout.B_DEPTH_MIN: depth[part].min(),
         layout.B_DEPTH_MAX: depth[part].max(), layout.B_DEPTH_SUM: depth[part].sum(),
         layout.B_VEL_MIN: velocity[part].min(), layout.B_VEL_MAX: velocity[part].max(),
         layout.B_VEL_SUM: velocity[part].sum(), layout.B_STICK: stuck[part].sum(),
-        layout.B_REST: 0, layout.B_LOOSE: loose[part].sum(),
-        layout.B_STICK_IN: (stuck[part] & ~stuck[:check]).sum(), layout.B_REST_IN: 0,
+        layout.B_REST: resting[part].sum(), layout.B_LOOSE: loose[part].sum(),
+        layout.B_STICK_IN: (stuck[part] & ~stuck[:check]).sum(),
+        layout.B_REST_IN: (resting[part] & ~resting[:check]).sum(),
         layout.B_LOOSE_IN: (loose[part] & ~loose[:check]).sum(), layout.B_COUNT: check,
     }  # fmt: skip
     assert sorted(expected) == list(range(layout.N_BLOCK))
@@ -372,6 +392,7 @@ def test_numerical_failure_is_a_status_not_an_exception():
         ({"dt": 0.0}, "solver.dt"),
         ({"dt": -1e-3}, "solver.dt"),
         ({"duration": 10.0, "window": 20.0}, "solver.window"),
+        ({"check_interval": 0.1}, "solver.check_interval"),  # > 100 per window, settling
         ({"duration": 10.0, "window": 10.0}, "solver.window"),
         ({"dt": 0.02}, "solver.dt"),  # t_n0 = 0.075 s at this point: too coarse
         ({"integrator": "euler"}, "solver.integrator"),
