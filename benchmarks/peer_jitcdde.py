@@ -13,6 +13,10 @@ What is measured, in one run:
   integrating to the end in one call and keeping the whole solution (our arrays, its
   anchors); the peer's time with a Python call per 10 ms sample, as its documentation
   samples a solution, is reported beside it.
+* The same at an oscillating point (Table 2, parameter 3), where the vibration grows from
+  the kick over the 20 s and the bit comes to axial rest, which the peer smooths into a
+  creep; if no tolerance of the ladder reaches the kernel's error there, the finest is
+  timed and ``meets_kernel_error`` is false.
 * At a stick-slip point JiTCDDE runs with the same settings under a wall-clock budget,
   and the benchmark reports how far it gets and what motion it shows, next to our
   kernel's label and speeds; when the two solutions part, and when each parts from
@@ -67,6 +71,10 @@ STABLE_POINT = (7.336, 0.6416)  # Table 2, parameter 1 (ω0, ν)
 # Our kernel sticks (and bounces) here within 20 s. No point labelled plain stick_slip
 # within 20 s was found (those of the default 60 s map stay stuck through the window).
 STICK_POINT = (0.5, 0.7)
+# Table 2, parameter 3: linearly unstable, oscillating; over the first 20 s the vibration
+# grows from the kick, and the bit comes to axial rest, which the peer's smoothed H(U̇)
+# turns into a creep
+OSCILLATING_POINT = (2.934, 1.099)
 DURATION_S = 20.0
 WINDOW_S = 10.0
 SAMPLE_S = 0.01  # the two solvers are compared at these times
@@ -362,20 +370,21 @@ def _error(speed, reference, kick):
     return float(np.max(np.abs(speed - reference)) / kick)
 
 
-def _stable_point(peer):
-    """Errors against the fine reference and times per simulation at the stable point."""
+def _stable_point(peer, point=STABLE_POINT):
+    """Errors against the fine reference and times per simulation at ``point`` (the stable
+    point, or the oscillating one)."""
     dt = SolverOptions().dt
     # these runs also compile (or load) and warm up the kernel before it is timed
-    _, _, reference = _kernel_run(STABLE_POINT, dt / REFINEMENT)
-    ours, _, samples = _kernel_run(STABLE_POINT, dt)
+    _, _, reference = _kernel_run(point, dt / REFINEMENT)
+    ours, _, samples = _kernel_run(point, dt)
     times, ref_speed = reference.time.values, reference.rotation_speed.values
     if not np.allclose(samples.time.values, times, atol=1e-9):
         raise RuntimeError("reference and kernel samples are not at the same times")
-    values, par = _parameter_values(ours, STABLE_POINT)
+    values, par = _parameter_values(ours, point)
     omega0 = par[kernel.P_OMEGA0]
     kick = (par[kernel.P_KICK] - 1.0) * omega0
     kernel_error = _error(samples.rotation_speed.values, ref_speed, kick)
-    kernel_seconds = best_of(lambda: ours.run(*STABLE_POINT), REPEATS)
+    kernel_seconds = best_of(lambda: ours.run(*point), REPEATS)
 
     # the loosest tolerance of the ladder whose error is no larger than the kernel's
     ladder = []
@@ -422,7 +431,7 @@ def _stable_point(peer):
     sampled_seconds = best_of(lambda: peer.simulate(values, par, chosen), REPEATS)
     steps = int(round(DURATION_S / dt))
     return {
-        "point_omega0_nu": STABLE_POINT,
+        "point_omega0_nu": point,
         "duration_s": DURATION_S,
         "sample_interval_s": SAMPLE_S,
         "reference_dt_s": dt / REFINEMENT,
@@ -596,6 +605,7 @@ def _peer_case(peer, values, par, tolerance, duration):
 def run() -> dict:
     peer = Peer()
     stable = _stable_point(peer)
+    oscillating = _stable_point(peer, OSCILLATING_POINT)
     stick = _stick_slip_point(peer, stable["jitcdde"]["tolerance_1"])
     return {
         "peer": "jitcdde",
@@ -603,6 +613,7 @@ def run() -> dict:
         "smoothing_sharpness_1": SHARPNESS,
         "kick_width_s": KICK_WIDTH_S,
         "stable": stable,
+        "oscillating": oscillating,
         "stick_slip": stick,
     }
 
@@ -636,31 +647,28 @@ def _describe_peer(name, summary):
     )
 
 
-def main() -> None:
-    results = run()
-    stable, stick = results["stable"], results["stick_slip"]
-    ours, peer = stable["kernel"], stable["jitcdde"]
-    print(f"JiTCDDE compile: {results['jitcdde_compile_seconds']:.1f} s (excluded)")
-    print(
-        f"stable point {stable['point_omega0_nu']}, {stable['duration_s']:.0f} s, error vs dt/16:"
-    )
+def _describe_smooth(name, case):
+    """The table of one point where both solvers integrate at equal accuracy."""
+    ours, peer = case["kernel"], case["jitcdde"]
+    print(f"{name} point {case['point_omega0_nu']}, {case['duration_s']:.0f} s, error vs dt/16:")
     print(
         f"{'solver':10s} {'setting':>14s} {'error/kick':>11s} {'steps':>8s} "
         f"{'s/sim':>9s} {'µs/step':>8s}"
     )
-    for name, case, setting, steps in (
+    for solver, entry, setting, steps in (
         ("drillsweep", ours, f"dt {ours['dt_s']:.0e} s", ours["steps"]),
         ("jitcdde", peer, f"tol {peer['tolerance_1']:.0e}", peer["accepted_steps"]),
     ):
         print(
-            f"{name:10s} {setting:>14s} {case['error_relative_to_kick']:11.2e} {steps:8d} "
-            f"{case['seconds_per_simulation']:9.4f} {case['microseconds_per_step']:8.2f}"
+            f"{solver:10s} {setting:>14s} {entry['error_relative_to_kick']:11.2e} {steps:8d} "
+            f"{entry['seconds_per_simulation']:9.4f} {entry['microseconds_per_step']:8.2f}"
         )
     print(
-        f"time ratio jitcdde / drillsweep: {stable['time_ratio_jitcdde_to_kernel']:.1f} "
+        f"time ratio jitcdde / drillsweep: {case['time_ratio_jitcdde_to_kernel']:.1f} "
         f"(jitcdde sampled every 10 ms: "
         f"{peer['seconds_per_simulation_sampled_every_10ms']:.4f} s, "
-        f"ratio {stable['time_ratio_jitcdde_sampled_to_kernel']:.1f})"
+        f"ratio {case['time_ratio_jitcdde_sampled_to_kernel']:.1f}); "
+        f"jitcdde meets the kernel's error: {peer['meets_kernel_error']}"
     )
     print(
         "  jitcdde tolerance → error/kick: "
@@ -675,6 +683,14 @@ def main() -> None:
         f"(saturated: {peer['smoothing_saturated']}); "
         f"delay constraint drift {peer['delay_constraint_drift_max_rad']:.1e} rad"
     )
+
+
+def main() -> None:
+    results = run()
+    stick = results["stick_slip"]
+    print(f"JiTCDDE compile: {results['jitcdde_compile_seconds']:.1f} s (excluded)")
+    _describe_smooth("stable", results["stable"])
+    _describe_smooth("oscillating", results["oscillating"])
     k = stick["kernel"]
     print(f"stick-slip point {stick['point_omega0_nu']}, {stick['duration_s']:.0f} s:")
     print(
