@@ -73,10 +73,10 @@ def watch(state, acc, omega0, d0, inv_omega0, inv_d0, tolerance):
     the largest of the per-state deviations to the last bit.
     """
     previous_block, decaying_blocks, events = state
-    deviation_speed = max(acc[1] - omega0, omega0 - acc[0]) * inv_omega0
-    deviation_depth = max(acc[4] - d0, d0 - acc[3]) * inv_d0
+    deviation_speed = max(acc[B_SPEED_MAX] - omega0, omega0 - acc[B_SPEED_MIN]) * inv_omega0
+    deviation_depth = max(acc[B_DEPTH_MAX] - d0, d0 - acc[B_DEPTH_MIN]) * inv_d0
     block_max = max(deviation_speed, deviation_depth)
-    events += acc[12] + acc[14]  # entries into stick, out of contact
+    events += acc[B_STICK_IN] + acc[B_LOOSE_IN]  # entries into stick, out of contact
     decaying_blocks = decaying_blocks + 1 if block_max < previous_block else 0
     stop = events == 0 and decaying_blocks >= EARLY_STOP_BLOCKS and block_max < tolerance
     return (block_max, decaying_blocks, events), stop
@@ -182,7 +182,7 @@ def accumulate(acc, s, d, v, f, before):
 @njit(inline="always", error_model="numpy")
 def store_block(blocks, b, acc):
     """Write a block's statistics into ``blocks[b]``."""
-    row = blocks[b]  # in the order of layout.B_* (tests/test_kernel.py checks it)
+    row = blocks[b]  # acc is in the order of layout.B_* (tests/test_kernel.py checks it)
     row[0], row[1], row[2], row[3] = acc[0], acc[1], acc[2], acc[3]
     row[4], row[5], row[6], row[7] = acc[4], acc[5], acc[6], acc[7]
     row[8], row[9], row[10], row[11] = acc[8], acc[9], acc[10], acc[11]
