@@ -87,6 +87,7 @@ OPTION_UNITS = {
     "solver.check_interval": ("s", "interval of the early-stop test"),
     "solver.settle_tolerance": ("1", "drift of the extremes / range that counts as settled"),
     "solver.settle_fraction_tolerance": ("1", "change of means and fractions when settled"),
+    "solver.coarse_steps": ("1", "steps of dt one step spans in smooth phases"),
     "solver.min_steps_per_delay": ("1", "steps per delay t_n0 at least"),
     "solver.surface_nodes_per_step": ("1", "bottom-hole surface nodes per step's turn"),
     "solver.iteration_tolerance": ("1", "relative velocity tolerance of the implicit step"),

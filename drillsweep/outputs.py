@@ -67,6 +67,7 @@ METRICS = (
     Metric("force_evaluations_per_step", "1", "bit-rock force evaluations per step"),
     Metric("window_length", "s", "length of the evaluation window"),
     Metric("stationary_depth_of_cut", "m", "depth of cut per revolution d0 of stationary drilling"),
+    Metric("coarse_fraction", "1", "time fraction of the run advanced by coarse steps"),
 )
 METRIC_INDEX = {metric.name: k for k, metric in enumerate(METRICS)}
 METRIC_NAMES = tuple(metric.name for metric in METRICS)

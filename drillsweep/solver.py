@@ -59,6 +59,11 @@ class SolverOptions:
     settle_tolerance: float = 0.01
     settle_fraction_tolerance: float = 0.03
     settle_checks: int = 3
+    # steps of dt that one step spans where the motion is smooth (numerics/kernel.py): in
+    # contact, neither stuck nor at rest, clear of every switch; 1: every step is dt.
+    # Fewer at a point whose delay t_n0 they would resolve by less than
+    # min_steps_per_delay (coarse_at)
+    coarse_steps: int = 1
     min_steps_per_delay: float = 10.0  # dt must resolve t_n0 = 2π/(nΩ0) by this factor
     surface_nodes_per_step: float = 2.0  # surface nodes per angle turned in one step
     iteration_tolerance: float = 1e-9  # relative velocity tolerance of the implicit step
@@ -107,6 +112,14 @@ class SolverOptions:
         )
         check_integer("solver.settle_checks", self.settle_checks, lower=1, upper=1000)
         check_real("solver.min_steps_per_delay", self.min_steps_per_delay, lower=2.0)
+        check_integer("solver.coarse_steps", self.coarse_steps, lower=1, upper=64)
+        if self.coarse_steps > 1 and self.integrator == "rk4":
+            raise ParameterError(
+                "solver.coarse_steps",
+                self.coarse_steps,
+                "1 with solver.integrator = rk4 (coarse steps are the linear acceleration "
+                "method's)",
+            )
         check_real("solver.surface_nodes_per_step", self.surface_nodes_per_step, lower=0.5)
         check_real(
             "solver.iteration_tolerance", self.iteration_tolerance, lower=0.0, lower_open=True
@@ -166,6 +179,17 @@ class SolverOptions:
     def check_steps(self) -> int:
         """Steps per check interval."""
         return max(1, int(round(self.check_interval / self.dt)))
+
+    def coarse_at(self, rotation_speed: float, drillstring: DrillString) -> int:
+        """Stored steps per coarse step at a point: at most ``coarse_steps``, resolving the
+        stationary delay t_n0 by ``min_steps_per_delay`` as dt does, and, where the early
+        stops are on, dividing the check interval (a coarse step never crosses its end)."""
+        delay = 2.0 * math.pi / (drillstring.n_blades * rotation_speed)
+        coarse = max(1, min(self.coarse_steps, int(delay / (self.min_steps_per_delay * self.dt))))
+        if self.early_stop:
+            while self.check_steps % coarse:
+                coarse -= 1
+        return coarse
 
     def check_point(self, omega0: float, nu: float, drillstring: DrillString) -> None:
         """Raise before any work if (ω0, ν) cannot be simulated with these options."""
@@ -320,6 +344,7 @@ class Simulator:
         # stop compares cover at least the window its statistics then report
         opt[layout.O_SETTLE_HALF] = max(1, -(-int(opt[layout.O_WINDOW]) // (2 * opts.check_steps)))
         opt[layout.O_SETTLE_CHECKS] = opts.settle_checks
+        opt[layout.O_COARSE] = opts.coarse_at(steady.rotation_speed, ds)
         par[layout.P_SETTLE_TOL] = opts.settle_tolerance
         par[layout.P_SETTLE_FRACTION_TOL] = opts.settle_fraction_tolerance
         return par, opt, nodes, steady

@@ -281,6 +281,7 @@ _READ_ONLY_WHERE = (
     ("settle_tolerance", *_SETTLE),
     ("settle_fraction_tolerance", *_SETTLE),
     ("settle_checks", *_SETTLE),
+    ("coarse_steps", *_IMPLICIT),
 )
 
 

@@ -160,3 +160,32 @@ def resolve(par, limits, t1, u0, v0, p0, w0, u1, v1, p1, w1, d1, stick, rest, st
                 rest = holds
                 changed = True
     return u1, v1, p1, w1, stick, rest, changed
+
+
+@njit(inline="always", error_model="numpy")
+def far_from_switches(v, a_u, w, a_phi, d, d_margin, h):
+    """Whether a state in contact, neither stuck nor at rest, stays clear of every switch
+    of the contact laws for a time ``2h`` at its present accelerations: U̇ and Φ̇ keep
+    their signs (the wear flats' H(U̇), stick and the sign of the friction torque) and d
+    stays above ``d_margin`` (contact). Where this holds at both ends of a coarse step,
+    and the step's velocities keep their signs in between (``keeps_sign``), no switch of
+    the contact logic lies inside it."""
+    return (
+        d > d_margin
+        and v * (v + 2.0 * h * a_u) > 0.0
+        and w * (w + 2.0 * h * a_phi) > 0.0
+    )
+
+
+@njit(inline="always", error_model="numpy")
+def keeps_sign(v0, a0, a1, h):
+    """Whether ẋ = v₀ + τ a₀ + τ² (a₁ − a₀)/(2h), the velocity of a step whose
+    acceleration is linear from a₀ to a₁, keeps the sign of v₀ for 0 ≤ τ ≤ h: it can
+    change sign inside only at its extremum."""
+    if a1 == a0:
+        return True
+    tau = -a0 * h / (a1 - a0)
+    if tau <= 0.0 or tau >= h:
+        return True
+    return v0 * (v0 + 0.5 * tau * a0) > 0.0
+

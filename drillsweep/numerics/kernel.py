@@ -57,6 +57,7 @@ from .layout import (
     F_LOOSE,
     F_REST,
     F_STICK,
+    M_COARSE,
     M_D0,
     M_EARLY_STOP,
     M_EVALUATIONS,
@@ -66,6 +67,7 @@ from .layout import (
     M_WINDOW,
     NONFINITE,
     O_CHECK,
+    O_COARSE,
     O_EARLY,
     O_MAX_ITER,
     O_SETTLE,
@@ -76,6 +78,7 @@ from .layout import (
     OK,
     OUT_OF_RANGE,
     P_AXIAL_KICK,
+    P_BLADES,
     P_DT,
     P_EARLY_TOL,
     P_KA,
@@ -91,6 +94,8 @@ from .motion import accelerations, reactions
 from .statistics import CONTRACT, EARLY_STOP_BLOCKS
 
 INTEGRATORS = {module.NAME: module for module in (linear_acceleration, rk4)}
+# a coarse step is taken only where the depth of cut stays above this share of d0
+COARSE_DEPTH_MARGIN = 0.25
 FORMULATIONS = {module.NAME: module for module in (delay, surface)}
 
 
@@ -118,6 +123,11 @@ def _assemble(law, integrator, depth):
         integrator.step,
         integrator.remember,
     )
+    # a step-averaged law (the improved law's sawtooth) averages its chips over the angle
+    # a step turns: a longer step would change its forces, so it takes none
+    coarse_capable = integrator.COARSE and not law.STEP_AVERAGED
+    setup_step, within = integrator.setup_step, integrator.within
+    far_from_switches, keeps_sign = contacts.far_from_switches, contacts.keeps_sign
     start_watch, watch = statistics.start_watch, statistics.watch
     start_block, accumulate = statistics.start_block, statistics.accumulate
     store_block, settled = statistics.store_block, statistics.settled
@@ -143,6 +153,7 @@ def _assemble(law, integrator, depth):
         inv_omega0 = 1.0 / omega0
         inv_d0 = 1.0 / d0
         u_range = 100.0 * par[P_W0] / par[P_KA] + 1000.0 * d0  # valid |U - V0 t| [m]
+        blades = par[P_BLADES]
         cst = setup(par, lp)
         j_lag, lower_node, lower_old = start_depth(par, surface)
         start_phases(lp, rows, phases)
@@ -184,47 +195,106 @@ def _assemble(law, integrator, depth):
         inv_half_steps = 1.0 / (settle_half * check)
         max_lag = 0.0
         evaluations = 0
-        for i in range(n_steps):
-            t1 = (i + 1) * dt
+        # coarse steps (opt[O_COARSE] stored steps each) where the motion is smooth: in
+        # contact, neither stuck nor at rest, clear of every switch of the contact laws
+        # at both ends; the steps inside are filled with the method's own interpolant.
+        # ``mem_coarse`` is the predictor's memory of the coarse steps in a row
+        coarse = opt[O_COARSE] if coarse_capable else 1
+        h_coarse = coarse * dt
+        cst_coarse = setup_step(par, lp, h_coarse)
+        d_margin = COARSE_DEPTH_MARGIN * d0
+        mem_coarse = mem
+        in_a_row = False
+        coarse_stored = 0
+        start_u, start_phi, back0, back_rate, jerk_u, jerk_phi = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        inv_h_coarse = 1.0 / h_coarse
+        i = 0
+        while i < n_steps:
             u0_, v0_, p0_, w0_ = pos[i], vel[i], ang[i], spd[i]
-            # ---- the integrator's step, then the contact laws at its end
-            u1, v1, p1, w1, d1, j_new, lag, f_t, f_w, au1, ap1, branches, used, stops = step(
-                par, lp, rows, phases, pos, vel, ang, spd, dep, surface, i, t1, j_lag,
-                lower_node, lower_old, stick, rest, max_iterations, cst, mem,
-            )  # fmt: skip
-            evaluations += used
-            limits = holding_limits(lp, d1, f_t, f_w)
-            u1, v1, p1, w1, stick, rest, changed = resolve(
-                par,
-                limits,
-                t1,
-                u0_,
-                v0_,
-                p0_,
-                w0_,
-                u1,
-                v1,
-                p1,
-                w1,
-                d1,
-                stick,
-                rest,
-                stops,
+            # one call of the step serves both lengths: a coarse attempt first where the
+            # state allows one, then, if it is discarded, the step of dt
+            attempt = (
+                coarse > 1
+                and not stick
+                and not rest
+                and i + coarse <= n_steps
+                and (to_block < 0 or to_block >= coarse)
+                and far_from_switches(v0_, mem[0], w0_, mem[1], dep[i], d_margin, h_coarse)
             )
-            # ---- the accelerations at the settled end of the step
-            if changed or not implicit:
-                if changed:
-                    d1, j_new, lag, _, _, _ = depth_of(
-                        par, pos, vel, ang, spd, surface, i, t1, u1, v1, p1, w1, dt, j_lag,
-                        lower_node, lower_old,
-                    )  # fmt: skip
-                    f_t, f_w = factors(lp, rows, phases, p1 - p0_, dep[i])
-                branches = switching(d1, v1, w1, stick, rest)
-                weight, torque = forces(par, lp, t1, u1, d1, f_t, f_w, branches, stick, rest)
-                a_u, a_phi = accelerations(par, t1, u1, v1, p1, w1, weight, torque, stick, rest)
-            else:
+            while True:
+                if attempt:
+                    if not in_a_row:
+                        mem_coarse = remember(
+                            cst_coarse, mem, mem[0], mem[1], dep[i], mem[11], mem[12], branches,
+                            True,
+                        )  # fmt: skip
+                    stride, cst_now, mem_now = coarse, cst_coarse, mem_coarse
+                else:
+                    stride, cst_now, mem_now = 1, cst, mem
+                t1 = (i + stride) * dt
+                # ---- the integrator's step, then the contact laws at its end
+                u1, v1, p1, w1, d1, j_new, lag, f_t, f_w, au1, ap1, branches, used, stops = step(
+                    par, lp, rows, phases, pos, vel, ang, spd, dep, surface, i, t1, j_lag,
+                    lower_node, lower_old, stick, rest, max_iterations, cst_now, mem_now, stride,
+                )  # fmt: skip
+                evaluations += used
+                if not attempt:
+                    break
+                if (
+                    not stops
+                    and used < max_iterations
+                    and v1 * v0_ > 0.0
+                    and w1 * w0_ > 0.0
+                    and far_from_switches(v1, au1, w1, ap1, d1, d_margin, h_coarse)
+                    and keeps_sign(v0_, mem[0], au1, h_coarse)
+                    and keeps_sign(w0_, mem[1], ap1, h_coarse)
+                ):
+                    break
+                attempt = False  # discarded: the step of dt instead
+            if attempt:
+                # a coarse step: clear of every switch, so the contact logic has nothing
+                # to settle; its end accelerations are the step's
                 a_u, a_phi = au1, ap1
-            mem = remember(cst, mem, a_u, a_phi, d1, f_t, f_w, branches, changed)
+                mem_coarse = remember(
+                    cst_coarse, mem_coarse, a_u, a_phi, d1, f_t, f_w, branches, False
+                )
+                start_u, start_phi = mem[0], mem[1]
+                mem = remember(cst, mem, a_u, a_phi, d1, f_t, f_w, branches, True)
+                in_a_row = True
+            else:
+                in_a_row = False
+                limits = holding_limits(lp, d1, f_t, f_w)
+                u1, v1, p1, w1, stick, rest, changed = resolve(
+                    par,
+                    limits,
+                    t1,
+                    u0_,
+                    v0_,
+                    p0_,
+                    w0_,
+                    u1,
+                    v1,
+                    p1,
+                    w1,
+                    d1,
+                    stick,
+                    rest,
+                    stops,
+                )
+                # ---- the accelerations at the settled end of the step
+                if changed or not implicit:
+                    if changed:
+                        d1, j_new, lag, _, _, _ = depth_of(
+                            par, pos, vel, ang, spd, surface, i, t1, u1, v1, p1, w1, dt, j_lag,
+                            lower_node, lower_old,
+                        )  # fmt: skip
+                        f_t, f_w = factors(lp, rows, phases, p1 - p0_, dep[i])
+                    branches = switching(d1, v1, w1, stick, rest)
+                    weight, torque = forces(par, lp, t1, u1, d1, f_t, f_w, branches, stick, rest)
+                    a_u, a_phi = accelerations(par, t1, u1, v1, p1, w1, weight, torque, stick, rest)
+                else:
+                    a_u, a_phi = au1, ap1
+                mem = remember(cst, mem, a_u, a_phi, d1, f_t, f_w, branches, changed)
 
             # ---- validity of the state (the sum is finite only if every term is, or
             # overflows, far outside the range checked next)
@@ -238,51 +308,73 @@ def _assemble(law, integrator, depth):
                 n_end = i
                 break
 
-            # ---- commit step i+1
-            pos[i + 1], vel[i + 1], ang[i + 1], spd[i + 1], dep[i + 1] = u1, v1, p1, w1, d1
-            wob[i + 1], tob[i + 1] = reactions(par, t1, u1, v1, p1, w1, a_u, a_phi)
-            flag = 0
-            if stick:
-                flag |= F_STICK
-            if rest:
-                flag |= F_REST
-            if d1 <= 0.0:
-                flag |= F_LOOSE
-            flags[i + 1] = flag
-            j_lag, lower_node, lower_old, max_lag = commit_depth(
-                par, surface, p0_, u0_, p1, u1, j_new, lag, j_lag, lower_node, lower_old,
-                max_lag,
-            )  # fmt: skip
-            advance(lp, rows, phases, p1 - p0_, dep[i])
+            # ---- commit steps i+1 .. i+stride: inside a coarse step the method's
+            # interpolant, and d with the surface the blade meets (U − d/n) linear in time
+            if stride > 1:
+                back0 = blades * u0_ - dep[i]
+                back_rate = (blades * u1 - d1 - back0) * inv_h_coarse
+                jerk_u = (a_u - start_u) * inv_h_coarse
+                jerk_phi = (a_phi - start_phi) * inv_h_coarse
+            u_prev, p_prev = u0_, p0_
+            for k in range(1, stride + 1):
+                ik = i + k
+                if k < stride:
+                    tau = k * dt
+                    tk = ik * dt
+                    uk, vk, auk = within(u0_, v0_, start_u, jerk_u, tau)
+                    pk, wk, apk = within(p0_, w0_, start_phi, jerk_phi, tau)
+                    dk = blades * uk - (back0 + back_rate * tau)
+                else:
+                    uk, vk, pk, wk, dk, auk, apk, tk = u1, v1, p1, w1, d1, a_u, a_phi, t1
+                pos[ik], vel[ik], ang[ik], spd[ik], dep[ik] = uk, vk, pk, wk, dk
+                wob[ik], tob[ik] = reactions(par, tk, uk, vk, pk, wk, auk, apk)
+                flag = 0
+                if stick:
+                    flag |= F_STICK
+                if rest:
+                    flag |= F_REST
+                if dk <= 0.0:
+                    flag |= F_LOOSE
+                flags[ik] = flag
+                j_lag, lower_node, lower_old, max_lag = commit_depth(
+                    par, surface, p_prev, u_prev, pk, uk, j_new, lag, j_lag, lower_node,
+                    lower_old, max_lag,
+                )  # fmt: skip
+                advance(lp, rows, phases, pk - p_prev, dep[ik - 1])
+                u_prev, p_prev = uk, pk
+                if early_stop:
+                    acc = accumulate(acc, wk, dk, vk, flag, before)
+                    before = flag
+                to_block -= 1
+            if stride > 1:
+                coarse_stored += stride
+            i += stride
 
             # ---- early stop: the perturbation has died out in both motions, or the
-            # motion has settled; tested at the end of every check interval
-            if early_stop:
-                acc = accumulate(acc, w1, d1, v1, flag, before)
-                before = flag
-            to_block -= 1
+            # motion has settled; tested at the end of every check interval (a coarse
+            # step never crosses one)
             if to_block == 0:
                 to_block = check
                 watch_state, stop = watch(
                     watch_state, acc, omega0, d0, inv_omega0, inv_d0, par[P_EARLY_TOL]
                 )
                 if stop:
-                    n_end = i + 1
+                    n_end = i
                     window = EARLY_STOP_BLOCKS * check
                     metrics[M_EARLY_STOP] = 1.0
                     break
                 store_block(blocks, block, acc)
                 acc = start_block()
                 block += 1
-                if settle and block >= 2 * settle_half and i + 1 >= window:
-                    left = max(1.0, (n_steps - i - 1) * inv_half_steps)
+                if settle and block >= 2 * settle_half and i >= window:
+                    left = max(1.0, (n_steps - i) * inv_half_steps)
                     if settled(blocks, block, settle_half, left, par[P_SETTLE_TOL],
                                par[P_SETTLE_FRACTION_TOL]):  # fmt: skip
                         agreeing += 1
                     else:
                         agreeing = 0
                     if agreeing >= settle_checks:
-                        n_end = i + 1
+                        n_end = i
                         metrics[M_EARLY_STOP] = 2.0
                         break
 
@@ -292,6 +384,7 @@ def _assemble(law, integrator, depth):
         metrics[M_MAX_LAG] = max_lag
         metrics[M_EVALUATIONS] = evaluations / max(n_end, 1)
         metrics[M_D0] = d0
+        metrics[M_COARSE] = coarse_stored / max(n_end, 1)
         if status == OK:
             window_statistics(par, window, n_end, pos, vel, spd, dep, flags, d0, metrics)
         return status

@@ -20,7 +20,8 @@ N_PAR = 23
 # ---- integer options -------------------------------------------------------------------
 O_STEPS, O_WINDOW, O_EARLY, O_MAX_ITER, O_CHECK = range(5)
 O_SETTLE, O_SETTLE_HALF, O_SETTLE_CHECKS = 5, 6, 7  # on/off, blocks per half, checks in a row
-N_OPT = 8
+O_COARSE = 8  # steps of dt one coarse step spans in smooth phases (1: none)
+N_OPT = 9
 
 # ---- status codes (names and meanings in outputs.STATUSES) --------------------------------
 OK, NONFINITE, OUT_OF_RANGE, DELAY_NOT_FOUND = range(4)
@@ -63,4 +64,5 @@ M_MAX_LAG = METRIC_INDEX["max_delay"]
 M_EVALUATIONS = METRIC_INDEX["force_evaluations_per_step"]
 M_WINDOW = METRIC_INDEX["window_length"]
 M_D0 = METRIC_INDEX["stationary_depth_of_cut"]
+M_COARSE = METRIC_INDEX["coarse_fraction"]
 # every metric has its index here (tests/test_outputs.py checks it)

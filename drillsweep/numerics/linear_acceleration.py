@@ -8,7 +8,9 @@ and the delayed history, so a₁ is found by a quasi-Newton iteration to a toler
 
 The interface of an integrator (``rk4.py`` has the same): ``make(law, depth)`` returns
 a namespace with ``IMPLICIT`` (whether the step returns its end accelerations),
-``setup(par, lp)`` (constants of a run), ``start(cst, a_u, a_phi, d, f_t, f_w,
+``COARSE`` (whether the kernel may take steps of several dt in smooth phases),
+``setup(par, lp)`` (constants of a run), ``setup_step(par, lp, h)`` (the same for steps
+of length h), ``start(cst, a_u, a_phi, d, f_t, f_w,
 branches)`` (the memory carried from step to step), ``step(...)`` and ``remember(...)``
 (the memory after the contact logic settled the step). ``law`` and ``depth`` are the
 namespaces of kernel functions of a bit-rock law and a depth-of-cut formulation.
@@ -39,6 +41,7 @@ from .motion import accelerations
 
 NAME = "linear_acceleration"
 QN_CONTRACTION = 1e-3  # bound on the contraction of the quasi-Newton iteration
+SIXTH = 1.0 / 6.0
 
 
 @njit(inline="always", error_model="numpy")
@@ -56,6 +59,20 @@ def end_state(u_base, v_base, p0, p_turn, w_base, a_u1, a_phi1, sixth_dt2, half_
     return u1, v1, p1, w1
 
 
+@njit(inline="always", error_model="numpy")
+def within(x0, v0, a0, jerk, tau):
+    """(x, ẋ, ẍ) a time ``tau`` into a step: the method's own interpolant.
+
+    The method takes the acceleration linear over a step of length h, from a₀ to a₁, so
+    ``jerk`` = (a₁ − a₀)/h; integrated, x(τ) = x₀ + τ v₀ + τ² a₀/2 + τ³ jerk/6, which at
+    τ = h is the step's x₁ (and ẋ(h) its v₁). A coarse step fills the stored steps
+    inside it with these values.
+    """
+    x = x0 + tau * (v0 + tau * (0.5 * a0 + tau * (SIXTH * jerk)))
+    v = v0 + tau * (a0 + 0.5 * tau * jerk)
+    return x, v, a0 + tau * jerk
+
+
 def make(law, depth):
     """The step of the method for the law's and the formulation's kernel functions."""
     switching, factors = law.switching, law.factors
@@ -66,8 +83,13 @@ def make(law, depth):
 
     @njit(inline="always", error_model="numpy")
     def setup(par, lp):
-        """Constants of a run: step fractions, quasi-Newton derivatives, scales."""
-        dt = par[P_DT]
+        """Constants of a run's steps of dt: step fractions, quasi-Newton derivatives,
+        scales."""
+        return setup_step(par, lp, par[P_DT])
+
+    @njit(inline="always", error_model="numpy")
+    def setup_step(par, lp, dt):
+        """The same constants for steps of length ``dt`` (a coarse step's, kernel.py)."""
         n = par[P_BLADES]
         kw, ktc = cutting_per_depth(lp)
         tol = par[P_ITER_TOL]
@@ -127,11 +149,15 @@ def make(law, depth):
     @njit(inline="always", error_model="numpy")
     def step(
         par, lp, rows, phases, pos, vel, ang, spd, dep, surface, i, t1, j_lag, lower_node,
-        lower_old, stick, rest, max_iterations, cst, mem,
+        lower_old, stick, rest, max_iterations, cst, mem, stride,
     ):  # fmt: skip
         """One step from step i: (U, U̇, Φ, Φ̇, d, lag index, t_n, f_t, f_w, Ü, Φ̈,
         branches, force evaluations, whether the bit stops at U̇ = 0 inside the step) at
-        its end, before the contact logic."""
+        its end, before the contact logic.
+
+        The step's length is the constants' (``cst``, from ``setup`` or ``setup_step``);
+        ``stride`` is the number of stored steps it spans, so that the predictor reads
+        the depth of cut of the last steps of its own length (``mem`` is theirs)."""
         (
             dt, n, half_dt, sixth_dt2, third_dt2, inv_jacobian_phi, inv_jacobian_u_free,
             inv_jacobian_u_cut, converged_u, converged_phi, _, _, move_limit,
@@ -156,7 +182,7 @@ def make(law, depth):
         if history_steps >= 3:
             su1 = 3.0 * (s_u - s_u_prev) + s_u_prev2
             sp1 = 3.0 * (s_phi - s_phi_prev) + s_phi_prev2
-            d_pred = 3.0 * (dep[i] - dep[i - 1]) + dep[i - 2]
+            d_pred = 3.0 * (dep[i] - dep[i - stride]) + dep[i - 2 * stride]
         else:
             su1, sp1, d_pred = s_u, s_phi, dep[i]
         ap1 = sp1 - cut_phi * d_pred * f_t
@@ -267,5 +293,13 @@ def make(law, depth):
         )  # fmt: skip
 
     return types.SimpleNamespace(
-        NAME=NAME, IMPLICIT=True, setup=setup, start=start, step=step, remember=remember
+        NAME=NAME,
+        IMPLICIT=True,
+        COARSE=True,
+        setup=setup,
+        setup_step=setup_step,
+        within=within,
+        start=start,
+        step=step,
+        remember=remember,
     )

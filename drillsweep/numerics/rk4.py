@@ -12,6 +12,7 @@ from numba import njit
 
 from .contacts import make_forces
 from .layout import P_DT
+from .linear_acceleration import within
 from .motion import accelerations
 from .statistics import CONTRACT
 
@@ -46,6 +47,10 @@ def make(law, depth):
         return (par[P_DT],)
 
     @njit(inline="always", error_model="numpy")
+    def setup_step(par, lp, dt):
+        return (dt,)
+
+    @njit(inline="always", error_model="numpy")
     def start(cst, a_u, a_phi, d, f_t, f_w, branches):
         return (0,)
 
@@ -56,9 +61,10 @@ def make(law, depth):
     @njit(inline="always", error_model="numpy")
     def step(
         par, lp, rows, phases, pos, vel, ang, spd, dep, surface, i, t1, j_lag, lower_node,
-        lower_old, stick, rest, max_iterations, cst, mem,
+        lower_old, stick, rest, max_iterations, cst, mem, stride,
     ):  # fmt: skip
-        """One RK4 step from step i (the end accelerations are left to the kernel)."""
+        """One RK4 step from step i (the end accelerations are left to the kernel); always
+        of one stored step (no coarse steps: ``COARSE`` is false)."""
         dt = cst[0]
         u0_, v0_, p0_, w0_ = pos[i], vel[i], ang[i], spd[i]
         t0 = i * dt
@@ -95,5 +101,13 @@ def make(law, depth):
         return u1, v1, p1, w1, d1, j_new, lag, f_t, f_w, 0.0, 0.0, (0.0, 0.0, 0.0, 0.0), 4, False
 
     return types.SimpleNamespace(
-        NAME=NAME, IMPLICIT=False, setup=setup, start=start, step=step, remember=remember
+        NAME=NAME,
+        IMPLICIT=False,
+        COARSE=False,
+        setup=setup,
+        setup_step=setup_step,
+        within=within,  # not used: no coarse steps
+        start=start,
+        step=step,
+        remember=remember,
     )

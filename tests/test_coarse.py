@@ -1,0 +1,116 @@
+"""Coarse steps in smooth phases (``solver.coarse_steps``): the same method at a longer
+step, stored steps filled with its own interpolant, the fine step near every switch."""
+
+import numpy as np
+import pytest
+
+from drillsweep import DrillString, ParameterError, simulate, simulate_point
+from drillsweep.outputs import METRIC_INDEX
+from drillsweep.solver import Simulator, SolverOptions
+
+STABLE = (7.336, 0.6416)  # Table 2, parameter 1: smooth, no switch after the kick
+UNSTABLE = (2.934, 1.099)  # Table 2, parameter 3: a limit cycle through axial rest
+SMOOTH = {"duration": 4.0, "window": 1.0, "early_stop": False, "depth_of_cut": "delay"}
+
+
+def _speed_error(run, reference, ref_dt):
+    stride = int(round(float(run.time[1]) / ref_dt))
+    return np.max(np.abs(run.rotation_speed.values - reference.rotation_speed.values[::stride]))
+
+
+@pytest.fixture(scope="module")
+def reference():
+    ref_dt = 2.5e-5
+    return simulate(*STABLE, integrator="rk4", **{**SMOOTH, "dt": ref_dt}), ref_dt
+
+
+def test_a_smooth_run_takes_only_coarse_steps_of_second_order_in_their_length(reference):
+    ref, ref_dt = reference
+    dt = 5e-4
+    lengths, errors = [], []
+    for coarse in (2, 4, 8):
+        run = simulate(*STABLE, dt=dt, coarse_steps=coarse, **SMOOTH)
+        assert run.attrs["coarse_fraction"] == 1.0  # every stored step lies in a coarse one
+        lengths.append(coarse * dt)
+        errors.append(_speed_error(run, ref, ref_dt))
+        # the same method as steps of dt = h throughout: same error, to within the
+        # interpolant's share at the stored steps inside
+        fine = simulate(*STABLE, dt=coarse * dt, **SMOOTH)
+        assert errors[-1] == pytest.approx(_speed_error(fine, ref, ref_dt), rel=0.3)
+    order = np.polyfit(np.log(lengths), np.log(errors), 1)[0]
+    assert order == pytest.approx(2.0, abs=0.1)
+
+
+@pytest.mark.parametrize("depth_of_cut", ["delay", "surface"])
+def test_the_stored_steps_inside_a_coarse_step_lie_on_the_methods_cubic(depth_of_cut):
+    """The cubic of a step whose acceleration is linear is the Hermite cubic through its
+    ends' positions and velocities: computed here from the stored ends alone."""
+    coarse = 4
+    run = simulate(*STABLE, coarse_steps=coarse, **{**SMOOTH, "depth_of_cut": depth_of_cut})
+    assert run.attrs["coarse_fraction"] == 1.0
+    h = coarse * float(run.time[1])
+    for x_name, v_name in (("bit_position", "axial_velocity"), ("bit_angle", "rotation_speed")):
+        x, v = run[x_name].values, run[v_name].values
+        x0, v0, x1, v1 = x[:-1:coarse], v[:-1:coarse], x[coarse::coarse], v[coarse::coarse]
+        for k in range(1, coarse):
+            s = k / coarse
+            h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, 3 * s**2 - 2 * s**3, s**3 - s**2  # fmt: skip # noqa: E501
+            hermite = h00 * x0 + h10 * h * v0 + h01 * x1 + h11 * h * v1
+            slope = ((6 * s**2 - 6 * s) * (x0 - x1) + (3 * s**2 - 4 * s + 1) * h * v0
+                     + (3 * s**2 - 2 * s) * h * v1) / h  # fmt: skip
+            n = hermite.size
+            scale = np.max(np.abs(np.diff(x)))  # one step's change
+            assert np.max(np.abs(x[k::coarse][:n] - hermite)) < 1e-6 * scale
+            assert np.max(np.abs(v[k::coarse][:n] - slope)) < 1e-9 * np.max(np.abs(v))
+
+
+def test_a_limit_cycle_through_axial_rest_keeps_its_motion_with_coarse_steps():
+    label, fine = simulate_point(*UNSTABLE)
+    coarse_label, coarse = simulate_point(*UNSTABLE, coarse_steps=4)
+    # coarse between the rests, the fine step around them
+    assert 0.2 < coarse["coarse_fraction"] < 0.9
+    assert fine["coarse_fraction"] == 0.0
+    assert coarse_label == label == "oscillating"
+    assert fine["rest_fraction"] > 0.2
+    assert coarse["rest_fraction"] == pytest.approx(fine["rest_fraction"], abs=0.03)
+    for high, low in (("rotation_speed_max", "rotation_speed_min"),
+                      ("depth_of_cut_max", "depth_of_cut_min")):  # fmt: skip
+        amplitude = fine[high] - fine[low]
+        assert coarse[high] - coarse[low] == pytest.approx(amplitude, rel=0.03)
+    # fewer evaluations of the bit-rock force per stored step
+    assert coarse["force_evaluations_per_step"] < 0.9 * fine["force_evaluations_per_step"]
+
+
+def test_the_sawtooth_law_takes_steps_of_dt_whatever_coarse_steps_says():
+    """Its forces average the chips over the angle a step turns (reading 3)."""
+    _, fine = simulate_point(*UNSTABLE, model="improved")
+    _, coarse = simulate_point(*UNSTABLE, model="improved", coarse_steps=4)
+    assert coarse["coarse_fraction"] == 0.0
+    assert coarse == fine  # the same run, to the last bit
+
+
+def test_coarse_steps_resolve_the_delay_and_divide_the_check_interval():
+    ds = DrillString()
+    rotation_speed = 2 * np.pi / (ds.n_blades * 0.05)  # t_n0 = 50 ms
+    # dt = 1 ms resolves it by 50 steps: 5 steps of dt give the 10 of min_steps_per_delay
+    assert SolverOptions(coarse_steps=8).coarse_at(rotation_speed, ds) == 5
+    assert SolverOptions(coarse_steps=8, early_stop=False).coarse_at(rotation_speed, ds) == 5
+    assert SolverOptions(coarse_steps=3).coarse_at(rotation_speed, ds) == 2  # 1000 % 3 != 0
+    assert SolverOptions(coarse_steps=3, early_stop=False).coarse_at(rotation_speed, ds) == 3
+    assert SolverOptions(coarse_steps=4, dt=5e-3).coarse_at(rotation_speed, ds) == 1
+
+
+@pytest.mark.parametrize(
+    "options",
+    [{"coarse_steps": 0}, {"coarse_steps": 2.5}, {"coarse_steps": 4, "integrator": "rk4"}],
+)
+def test_bad_coarse_steps_name_the_option(options):
+    with pytest.raises(ParameterError, match=r"solver\.coarse_steps"):
+        SolverOptions(**options)
+
+
+def test_coarse_steps_are_recorded_in_the_run():
+    sim = Simulator(options=SolverOptions(coarse_steps=4, **SMOOTH))
+    result = sim.run(*STABLE)
+    assert result.metrics[METRIC_INDEX["coarse_fraction"]] == 1.0
+    assert result.metrics[METRIC_INDEX["force_evaluations_per_step"]] < 0.3
