@@ -56,6 +56,7 @@ bench: $(BENCH_STAMP) ## run the benchmarks (about 15 min), write results/bench.
 	$(PY) benchmarks/kernel_floor.py results/bench.json
 	$(PY) benchmarks/compile_time.py results/bench.json
 	$(PY) benchmarks/peer_jitcdde.py results/bench.json
+	$(PY) benchmarks/coarse_steps.py results/bench.json
 	$(PY) benchmarks/sweep_scaling.py results/bench.json
 	$(PY) benchmarks/sweep_growth.py results/bench.json
 	$(PY) benchmarks/headline.py results/bench.json

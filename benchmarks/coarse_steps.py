@@ -45,12 +45,10 @@ def kernel_cases() -> dict:
     cases = {}
     for formulation in ("surface", "delay"):
         for regime, point in REGIMES["original"].items():
-            sims = {
-                m: Simulator(
-                    options=SolverOptions(coarse_steps=m, depth_of_cut=formulation, early_stop=False)
-                )
-                for m in (1, COARSE)
-            }
+            sims = {}
+            for m in (1, COARSE):
+                options = SolverOptions(coarse_steps=m, depth_of_cut=formulation, early_stop=False)
+                sims[m] = Simulator(options=options)
             for sim in sims.values():
                 sim.run(*point)  # compile or load, warm up
             best = {m: np.inf for m in sims}
@@ -115,8 +113,8 @@ def main() -> None:
         )
     entry = results["default_map"]
     print(
-        f"default map: {entry['wall_seconds_coarse']:.1f} s against {entry['wall_seconds_fine']:.1f}"
-        f" s; {entry['labels_changed']} labels changed "
+        f"default map: {entry['wall_seconds_coarse']:.1f} s against "
+        f"{entry['wall_seconds_fine']:.1f} s; {entry['labels_changed']} labels changed "
         f"({entry['labels_changed_in_cells_determined_in_both']} determined in both); "
         f"same motion in {entry['same_motion_share']:.1%} of "
         f"{entry['oscillating_determined_cells']} determined oscillating cells"

@@ -17,6 +17,9 @@ What is measured, in one run:
   the kick over the 20 s and the bit comes to axial rest, which the peer smooths into a
   creep; if no tolerance of the ladder reaches the kernel's error there, the finest is
   timed and ``meets_kernel_error`` is false.
+* The stable point again with our kernel's coarse steps (``solver.coarse_steps`` of 4 and
+  8 dt, ``COARSE_STEPS``), which cover that smooth run whole: a longer step, a larger
+  error, and JiTCDDE at that error (``stable_coarse_steps``).
 * At a stick-slip point JiTCDDE runs with the same settings under a wall-clock budget,
   and the benchmark reports how far it gets and what motion it shows, next to our
   kernel's label and speeds; when the two solutions part, and when each parts from
@@ -80,6 +83,9 @@ WINDOW_S = 10.0
 SAMPLE_S = 0.01  # the two solvers are compared at these times
 REFINEMENT = 16  # reference step = default step / REFINEMENT
 REPEATS = 5
+COARSE_STEPS = (4, 8)  # the kernel's coarse steps at the stable point, in dt
+COARSE_PEER_KEYS = ("tolerance_1", "meets_kernel_error", "error_relative_to_kick",
+                    "accepted_steps", "seconds_per_simulation")  # fmt: skip
 SHARPNESS = 1e-3  # ε of the smoothed switches, relative to d0, Ω0 and V0
 KICK_WIDTH_S = 1e-6  # the kick is a jump over this interval, ending at t = 0
 TOLERANCES = (1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8)  # atol = rtol ladder
@@ -354,13 +360,16 @@ def _first_time(times, condition):
     return round(float(times[np.argmax(condition)]), 6) if np.any(condition) else None
 
 
-def _options(dt):
-    return SolverOptions(dt=dt, duration=DURATION_S, window=WINDOW_S, early_stop=False)
+def _options(dt, coarse=1):
+    return SolverOptions(
+        dt=dt, duration=DURATION_S, window=WINDOW_S, early_stop=False, coarse_steps=coarse
+    )
 
 
-def _kernel_run(point, dt):
-    """Our kernel at ``point`` with step ``dt``: (simulator, result, samples every SAMPLE_S)."""
-    sim = Simulator(options=_options(dt))
+def _kernel_run(point, dt, coarse=1):
+    """Our kernel at ``point`` with step ``dt`` (and coarse steps of ``coarse`` dt in smooth
+    phases): (simulator, result, samples every SAMPLE_S)."""
+    sim = Simulator(options=_options(dt, coarse))
     result = sim.run(*point)
     return sim, result, sim.trajectory(int(round(SAMPLE_S / dt)))
 
@@ -370,13 +379,13 @@ def _error(speed, reference, kick):
     return float(np.max(np.abs(speed - reference)) / kick)
 
 
-def _stable_point(peer, point=STABLE_POINT):
+def _stable_point(peer, point=STABLE_POINT, coarse=1):
     """Errors against the fine reference and times per simulation at ``point`` (the stable
-    point, or the oscillating one)."""
+    point, or the oscillating one), the kernel with coarse steps of ``coarse`` dt."""
     dt = SolverOptions().dt
     # these runs also compile (or load) and warm up the kernel before it is timed
     _, _, reference = _kernel_run(point, dt / REFINEMENT)
-    ours, _, samples = _kernel_run(point, dt)
+    ours, _, samples = _kernel_run(point, dt, coarse)
     times, ref_speed = reference.time.values, reference.rotation_speed.values
     if not np.allclose(samples.time.values, times, atol=1e-9):
         raise RuntimeError("reference and kernel samples are not at the same times")
@@ -437,6 +446,7 @@ def _stable_point(peer, point=STABLE_POINT):
         "reference_dt_s": dt / REFINEMENT,
         "kernel": {
             "dt_s": dt,
+            "coarse_steps": coarse,
             "error_relative_to_kick": kernel_error,
             "steps": steps,
             "seconds_per_simulation": kernel_seconds,
@@ -606,6 +616,16 @@ def run() -> dict:
     peer = Peer()
     stable = _stable_point(peer)
     oscillating = _stable_point(peer, OSCILLATING_POINT)
+    # the kernel with coarse steps (solver.coarse_steps) at the stable point, whose run
+    # they cover whole: a longer step, a larger error, and JiTCDDE at that error
+    coarse = {}
+    for m in COARSE_STEPS:
+        case = _stable_point(peer, coarse=m)
+        coarse[str(m)] = {
+            "kernel": case["kernel"],
+            "jitcdde": {key: case["jitcdde"][key] for key in COARSE_PEER_KEYS},
+            "time_ratio_jitcdde_to_kernel": case["time_ratio_jitcdde_to_kernel"],
+        }
     stick = _stick_slip_point(peer, stable["jitcdde"]["tolerance_1"])
     return {
         "peer": "jitcdde",
@@ -614,6 +634,7 @@ def run() -> dict:
         "kick_width_s": KICK_WIDTH_S,
         "stable": stable,
         "oscillating": oscillating,
+        "stable_coarse_steps": coarse,
         "stick_slip": stick,
     }
 
@@ -691,6 +712,15 @@ def main() -> None:
     print(f"JiTCDDE compile: {results['jitcdde_compile_seconds']:.1f} s (excluded)")
     _describe_smooth("stable", results["stable"])
     _describe_smooth("oscillating", results["oscillating"])
+    for m, case in results["stable_coarse_steps"].items():
+        print(
+            f"stable point, kernel with coarse steps of {m} dt: error "
+            f"{case['kernel']['error_relative_to_kick']:.2e} of the kick, "
+            f"{case['kernel']['seconds_per_simulation'] * 1e3:.2f} ms; JiTCDDE at tolerance "
+            f"{case['jitcdde']['tolerance_1']:g}: "
+            f"{case['jitcdde']['seconds_per_simulation'] * 1e3:.2f} ms, "
+            f"{case['time_ratio_jitcdde_to_kernel']:.1f}x"
+        )
     k = stick["kernel"]
     print(f"stick-slip point {stick['point_omega0_nu']}, {stick['duration_s']:.0f} s:")
     print(

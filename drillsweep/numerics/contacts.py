@@ -170,11 +170,7 @@ def far_from_switches(v, a_u, w, a_phi, d, d_margin, h):
     stays above ``d_margin`` (contact). Where this holds at both ends of a coarse step,
     and the step's velocities keep their signs in between (``keeps_sign``), no switch of
     the contact logic lies inside it."""
-    return (
-        d > d_margin
-        and v * (v + 2.0 * h * a_u) > 0.0
-        and w * (w + 2.0 * h * a_phi) > 0.0
-    )
+    return d > d_margin and v * (v + 2.0 * h * a_u) > 0.0 and w * (w + 2.0 * h * a_phi) > 0.0
 
 
 @njit(inline="always", error_model="numpy")
@@ -188,4 +184,3 @@ def keeps_sign(v0, a0, a1, h):
     if tau <= 0.0 or tau >= h:
         return True
     return v0 * (v0 + 0.5 * tau * a0) > 0.0
-

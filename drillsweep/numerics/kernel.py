@@ -126,7 +126,8 @@ def _assemble(law, integrator, depth):
     # a step-averaged law (the improved law's sawtooth) averages its chips over the angle
     # a step turns: a longer step would change its forces, so it takes none
     coarse_capable = integrator.COARSE and not law.STEP_AVERAGED
-    setup_step, within = integrator.setup_step, integrator.within
+    setup_step, within, restart = integrator.setup_step, integrator.within, integrator.restart
+    present_accelerations = integrator.present_accelerations
     far_from_switches, keeps_sign = contacts.far_from_switches, contacts.keeps_sign
     start_watch, watch = statistics.start_watch, statistics.watch
     start_block, accumulate = statistics.start_block, statistics.accumulate
@@ -211,6 +212,7 @@ def _assemble(law, integrator, depth):
         i = 0
         while i < n_steps:
             u0_, v0_, p0_, w0_ = pos[i], vel[i], ang[i], spd[i]
+            a_u0, a_phi0 = present_accelerations(mem)
             # one call of the step serves both lengths: a coarse attempt first where the
             # state allows one, then, if it is discarded, the step of dt
             attempt = (
@@ -219,15 +221,12 @@ def _assemble(law, integrator, depth):
                 and not rest
                 and i + coarse <= n_steps
                 and (to_block < 0 or to_block >= coarse)
-                and far_from_switches(v0_, mem[0], w0_, mem[1], dep[i], d_margin, h_coarse)
+                and far_from_switches(v0_, a_u0, w0_, a_phi0, dep[i], d_margin, h_coarse)
             )
             while True:
                 if attempt:
                     if not in_a_row:
-                        mem_coarse = remember(
-                            cst_coarse, mem, mem[0], mem[1], dep[i], mem[11], mem[12], branches,
-                            True,
-                        )  # fmt: skip
+                        mem_coarse = restart(cst_coarse, mem, dep[i], branches)
                     stride, cst_now, mem_now = coarse, cst_coarse, mem_coarse
                 else:
                     stride, cst_now, mem_now = 1, cst, mem
@@ -246,8 +245,8 @@ def _assemble(law, integrator, depth):
                     and v1 * v0_ > 0.0
                     and w1 * w0_ > 0.0
                     and far_from_switches(v1, au1, w1, ap1, d1, d_margin, h_coarse)
-                    and keeps_sign(v0_, mem[0], au1, h_coarse)
-                    and keeps_sign(w0_, mem[1], ap1, h_coarse)
+                    and keeps_sign(v0_, a_u0, au1, h_coarse)
+                    and keeps_sign(w0_, a_phi0, ap1, h_coarse)
                 ):
                     break
                 attempt = False  # discarded: the step of dt instead
@@ -258,7 +257,7 @@ def _assemble(law, integrator, depth):
                 mem_coarse = remember(
                     cst_coarse, mem_coarse, a_u, a_phi, d1, f_t, f_w, branches, False
                 )
-                start_u, start_phi = mem[0], mem[1]
+                start_u, start_phi = a_u0, a_phi0
                 mem = remember(cst, mem, a_u, a_phi, d1, f_t, f_w, branches, True)
                 in_a_row = True
             else:

@@ -10,7 +10,9 @@ The interface of an integrator (``rk4.py`` has the same): ``make(law, depth)`` r
 a namespace with ``IMPLICIT`` (whether the step returns its end accelerations),
 ``COARSE`` (whether the kernel may take steps of several dt in smooth phases),
 ``setup(par, lp)`` (constants of a run), ``setup_step(par, lp, h)`` (the same for steps
-of length h), ``start(cst, a_u, a_phi, d, f_t, f_w,
+of length h), ``within`` (the method's interpolant inside a step), ``restart(cst, mem, d,
+branches)`` (the memory for steps of another length from the present state),
+``present_accelerations(mem)``, ``start(cst, a_u, a_phi, d, f_t, f_w,
 branches)`` (the memory carried from step to step), ``step(...)`` and ``remember(...)``
 (the memory after the contact logic settled the step). ``law`` and ``depth`` are the
 namespaces of kernel functions of a bit-rock law and a depth-of-cut formulation.
@@ -71,6 +73,12 @@ def within(x0, v0, a0, jerk, tau):
     x = x0 + tau * (v0 + tau * (0.5 * a0 + tau * (SIXTH * jerk)))
     v = v0 + tau * (a0 + 0.5 * tau * jerk)
     return x, v, a0 + tau * jerk
+
+
+@njit(inline="always", error_model="numpy")
+def present_accelerations(mem):
+    """(Ü, Φ̈) of the present state, from the memory of the last step."""
+    return mem[0], mem[1]
 
 
 def make(law, depth):
@@ -137,6 +145,12 @@ def make(law, depth):
             a_u, a_phi, a_u + cut_u * d1 * f_w, a_phi + cut_phi * d1 * f_t, s_u, s_phi,
             s_u_prev, s_phi_prev, history_steps, cut_u, cut_phi, f_t, f_w,
         )  # fmt: skip
+
+    @njit(inline="always", error_model="numpy")
+    def restart(cst, mem, d, branches):
+        """The memory for steps of another length (``cst``) from the present state: its
+        accelerations and factors, no history, so the predictor starts constant."""
+        return remember(cst, mem, mem[0], mem[1], d, mem[11], mem[12], branches, True)
 
     @njit(inline="always", error_model="numpy")
     def start(cst, a_u, a_phi, d, f_t, f_w, branches):
@@ -299,6 +313,8 @@ def make(law, depth):
         setup=setup,
         setup_step=setup_step,
         within=within,
+        restart=restart,
+        present_accelerations=present_accelerations,
         start=start,
         step=step,
         remember=remember,

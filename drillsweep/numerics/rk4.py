@@ -19,6 +19,16 @@ from .statistics import CONTRACT
 NAME = "rk4"
 
 
+@njit(inline="always", error_model="numpy")
+def remember_nothing(cst, mem, d, branches):
+    return mem
+
+
+@njit(inline="always", error_model="numpy")
+def no_accelerations(mem):
+    return 0.0, 0.0
+
+
 def make(law, depth):
     """The RK4 step for the law's and the formulation's kernel functions."""
     switching, factors = law.switching, law.factors
@@ -106,7 +116,9 @@ def make(law, depth):
         COARSE=False,
         setup=setup,
         setup_step=setup_step,
-        within=within,  # not used: no coarse steps
+        within=within,  # these three are not used: no coarse steps
+        restart=remember_nothing,
+        present_accelerations=no_accelerations,
         start=start,
         step=step,
         remember=remember,
