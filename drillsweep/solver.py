@@ -296,6 +296,7 @@ class Simulator:
             self.options.integrator,
             self.options.depth_of_cut,
             self.law.kernel_key(),
+            self.options.coarse_steps > 1,
         )
         self.kernel_seconds = 0.0  # time spent inside the compiled kernel
         self.compile_seconds = 0.0  # time spent compiling or loading it

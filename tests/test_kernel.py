@@ -438,6 +438,23 @@ def test_surface_node_index_wraps_exactly_and_stays_in_the_array():
         assert 0 <= _wrap(k, 157) < 157
 
 
+def test_a_node_index_found_from_a_near_node_is_the_wrapped_one():
+    from drillsweep.numerics.surface import NO_NODE, node_index, wrap
+
+    rng = np.random.default_rng(4)
+    for m in (7, 157, 1000):
+        for _ in range(500):
+            near = int(rng.integers(-(2**40), 2**40))
+            k = near + int(rng.integers(-m + 1, m))  # within m of the near node
+            assert node_index(float(k), m, near, near % m) == int(k) % m, (k, near, m)
+            # far from it, or no node passed forward: wrap's answer
+            far = near + 3 * m
+            assert node_index(float(far), m, near, near % m) == far % m
+            assert node_index(float(k), m, NO_NODE, 0) == int(k) % m
+    for k in (np.nan, np.inf, -np.inf):  # a diverging candidate: wrap's node 0
+        assert node_index(k, 157, 5, 5) == wrap(k, 157) == 0
+
+
 def test_a_diverging_run_of_the_surface_formulation_fails_with_a_status():
     stiff = DrillString(axial_stiffness=1e12)  # diverges within a few steps
     label, metrics = simulate_point(

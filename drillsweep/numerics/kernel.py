@@ -110,8 +110,9 @@ class KeyedCache(FunctionCache):
         return (sig, codegen.magic_tuple(), self._key)
 
 
-def _assemble(law, integrator, depth):
-    """The kernel's Python function for the parts (law and depth are namespaces)."""
+def _assemble(law, integrator, depth, coarse_steps=False):
+    """The kernel's Python function for the parts (law and depth are namespaces), with
+    coarse steps in smooth phases where ``coarse_steps`` is true."""
     switching, factors = law.switching, law.factors
     forces = contacts.make_forces(law)
     holding_limits, advance, start_phases = law.holding_limits, law.advance, law.start_phases
@@ -125,7 +126,9 @@ def _assemble(law, integrator, depth):
     )
     # a step-averaged law (the improved law's sawtooth) averages its chips over the angle
     # a step turns: a longer step would change its forces, so it takes none
-    coarse_capable = integrator.COARSE and not law.STEP_AVERAGED
+    # (without them the code of coarse steps is not compiled: it costs steps of dt 10 %
+    # of their time where it is, with opt[O_COARSE] at 1)
+    coarse_capable = coarse_steps and integrator.COARSE and not law.STEP_AVERAGED
     setup_step, within, restart = integrator.setup_step, integrator.within, integrator.restart
     present_accelerations = integrator.present_accelerations
     far_from_switches, keeps_sign = contacts.far_from_switches, contacts.keeps_sign
@@ -435,22 +438,28 @@ def _parts_digest(law_parts) -> str:
 _KERNELS: dict = {}
 
 
-def kernel_for(law_parts, integrator: str, formulation: str, law_key: str):
-    """The compiled (or cached) kernel for one law, integrator and formulation.
+def kernel_for(
+    law_parts, integrator: str, formulation: str, law_key: str, coarse_steps: bool = False
+):
+    """The compiled (or cached) kernel for one law, integrator and formulation, able to
+    take coarse steps in smooth phases if ``coarse_steps`` (``solver.coarse_steps`` > 1).
 
     ``law_parts`` is the law's namespace of kernel functions, ``law_key`` names it (see
     ``BitRockLaw.kernel_key``). Kernels are built once per process and key.
     """
-    key = (law_key, integrator, formulation, id(law_parts))
+    key = (law_key, integrator, formulation, coarse_steps, id(law_parts))
     if key in _KERNELS:
         return _KERNELS[key]
     integrator_module = INTEGRATORS[integrator]
     depth_module = FORMULATIONS[formulation]
     step_parts = integrator_module.make(law_parts, depth_module)
-    py_func = _assemble(law_parts, step_parts, depth_module)
+    py_func = _assemble(law_parts, step_parts, depth_module, coarse_steps)
     digest = _parts_digest(law_parts)
     dispatcher = njit(error_model="numpy", _nrt=False, fastmath=CONTRACT)(py_func)
-    dispatcher._cache = KeyedCache(py_func, f"{law_key}/{integrator}/{formulation}/{digest}")
+    variant = "/coarse" if coarse_steps else ""
+    dispatcher._cache = KeyedCache(
+        py_func, f"{law_key}/{integrator}/{formulation}{variant}/{digest}"
+    )
     _KERNELS[key] = dispatcher
     return dispatcher
 

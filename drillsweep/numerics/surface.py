@@ -58,10 +58,32 @@ def wrap(k, m):
 
 
 @njit(inline="always", error_model="numpy")
-def surface_at(angle, surface, nodes_per_rad, lower_node, lower_old):
+def node_index(k, m, near_node, near_index):
+    """``wrap(k, m)``, from a node ``near_node`` whose index ``near_index`` is known.
+
+    The blade's nodes move by a few per step, so k lies within m of the node the blade
+    passed last; the index is then that node's moved by their integer difference, one
+    subtraction and one comparison on the step's chain of dependent operations instead of
+    wrap's rounding. Exact, as wrap is; anywhere else (no node passed forward, a
+    non-finite or far candidate) it is wrap's.
+    """
+    delta = k - near_node
+    if near_node != NO_NODE and abs(delta) < m:
+        index = near_index + int(delta)
+        if index >= m:
+            index -= m
+        elif index < 0:
+            index += m
+        return index
+    return wrap(k, m)
+
+
+@njit(inline="always", error_model="numpy")
+def surface_at(angle, surface, nodes_per_rad, lower_node, lower_old, lower_index=-1):
     """Surface depth seen by the blade at ``angle`` (linear between nodes).
 
-    ``nodes_per_rad`` is 1 / node spacing (a multiplication here, not a division).
+    ``nodes_per_rad`` is 1 / node spacing (a multiplication here, not a division);
+    ``lower_index`` is the array index of ``lower_node`` (-1: not known).
     Returns (surface, its slope in the angle, the node k to the left as a float): the
     surface is exactly that line for angles whose node is k.
     """
@@ -69,7 +91,7 @@ def surface_at(angle, surface, nodes_per_rad, lower_node, lower_old):
     x = angle * nodes_per_rad
     k = np.floor(x)
     w = x - k
-    idx = wrap(k, m)
+    idx = wrap(k, m) if lower_index < 0 else node_index(k, m, lower_node, lower_index)
     right_idx = idx + 1 if idx + 1 < m else 0
     left = lower_old if k == lower_node else surface[idx]
     right = surface[right_idx]
@@ -78,35 +100,40 @@ def surface_at(angle, surface, nodes_per_rad, lower_node, lower_old):
 
 @njit(inline="always", error_model="numpy")
 def cut_surface(
-    a_old, u_old, a_new, u_new, surface, node_spacing, nodes_per_rad, lower_node, lower_old
-):
+    a_old, u_old, a_new, u_new, surface, node_spacing, nodes_per_rad, lower_node, lower_old,
+    lower_index,
+):  # fmt: skip
     """Lower the surface where the blade passed from (a_old, u_old) to (a_new, u_new).
 
-    Node indices are found as in ``surface_at`` (angle × nodes_per_rad). Returns the
-    updated (lower_node, lower_old).
+    Node indices are found as in ``surface_at`` (angle × nodes_per_rad); ``lower_index``
+    is the array index of ``lower_node``. Returns the updated (lower_node, lower_old,
+    lower_index).
     """
     m = surface.shape[0]
-    k_old = math.floor(a_old * nodes_per_rad)
+    # the node of a_old: lower_node, unless the blade last moved back across a node (it
+    # is the node of the angle committed last, the one this step starts from)
+    k_old = lower_node if lower_node != NO_NODE else math.floor(a_old * nodes_per_rad)
     k_new = math.floor(a_new * nodes_per_rad)
     if k_new == k_old:
-        return lower_node, lower_old
+        return lower_node, lower_old, lower_index
     slope = (u_new - u_old) / (a_new - a_old)  # dU/dΦ along the step
     # nodes crossed: k_old+1 .. k_new forward, k_new+1 .. k_old backward; the node index
     # is wrapped once and then stepped, instead of one integer division per node
     first = k_old + 1 if k_new > k_old else k_new + 1
     last = k_new if k_new > k_old else k_old
-    idx = wrap(float(first), m)
+    idx = node_index(float(first), m, lower_node, lower_index)
     for k in range(first, last + 1):
         if k == k_new and k_new > k_old:
             lower_old = surface[idx]
             lower_node = k
+            lower_index = idx
         u = u_old + slope * (k * node_spacing - a_old)
         if u > surface[idx]:
             surface[idx] = u
         idx = idx + 1 if idx + 1 < m else 0
     if k_new < k_old:
         lower_node = NO_NODE
-    return lower_node, lower_old
+    return lower_node, lower_old, lower_index
 
 
 @njit(inline="always", error_model="numpy")
@@ -120,7 +147,8 @@ def start(par, surface):
         par[P_OMEGA0],
         par[P_V0],
     )
-    return 0, lower_node, lower_old
+    # the formulation's index state (the delay's lag index) is lower_node's array index
+    return wrap(float(lower_node), surface.shape[0]), lower_node, lower_old
 
 
 @njit(inline="always", error_model="numpy")
@@ -129,7 +157,7 @@ def depth(
 ):  # fmt: skip
     """Depth of cut at a candidate state, with ∂d/∂Φ and the node as the key (no lag)."""
     n = par[P_BLADES]
-    s, slope, node = surface_at(phi1, surface, par[P_NODES_PER_RAD], lower_node, lower_old)
+    s, slope, node = surface_at(phi1, surface, par[P_NODES_PER_RAD], lower_node, lower_old, j_start)
     return n * (u1 - s), j_start, 0.0, -n * slope, 0.0, node
 
 
@@ -141,8 +169,9 @@ def same_piece(par, phi1, key):
 
 @njit(inline="always", error_model="numpy")
 def commit(par, surface, p0, u0, p1, u1, j_new, lag, j_lag, lower_node, lower_old, max_lag):
-    """After an accepted step: lower the surface where the blade passed."""
-    lower_node, lower_old = cut_surface(
+    """After an accepted step: lower the surface where the blade passed; the index state
+    ``j_lag`` follows ``lower_node``."""
+    lower_node, lower_old, j_lag = cut_surface(
         p0,
         u0,
         p1,
@@ -152,5 +181,6 @@ def commit(par, surface, p0, u0, p1, u1, j_new, lag, j_lag, lower_node, lower_ol
         par[P_NODES_PER_RAD],
         lower_node,
         lower_old,
+        j_lag,
     )
     return j_lag, lower_node, lower_old, max_lag
