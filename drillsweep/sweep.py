@@ -285,12 +285,19 @@ _READ_ONLY_WHERE = (
 )
 
 
-def _warn_of_ignored_settings(solvers) -> None:
+def _warn_of_ignored_settings(slices) -> None:
     """Warn, once each, of a solver option set away from its default where nothing reads
-    it, in any of ``solvers`` (every slice's)."""
+    it, in any of ``slices`` (every slice's physics)."""
     default = SolverOptions()
     messages = {}
-    for solver in solvers:
+    for physics in slices:
+        solver = physics.solver
+        if solver.coarse_steps > 1 and physics.law.parts.STEP_AVERAGED:
+            messages[
+                f"solver.coarse_steps = {solver.coarse_steps} is ignored for model "
+                f"{physics.law.name}: its forces are averaged over the angle a step turns, "
+                "so it takes steps of dt only (docs/model.md)"
+            ] = None
         for name, where, read in _READ_ONLY_WHERE:
             if getattr(solver, name) != getattr(default, name) and not read(solver):
                 value = getattr(solver, name)
@@ -361,7 +368,7 @@ def sweep_spec(cfg: DictConfig) -> SweepSpec:
         refine=refine,
     )
     _check_slices(spec, n_jobs if parallel["backend"] == "loky" else 1)
-    _warn_of_ignored_settings(physics.solver for physics in spec.slices)
+    _warn_of_ignored_settings(spec.slices)
     return spec
 
 

@@ -237,3 +237,5 @@ def test_a_setting_the_configuration_ignores_is_warned_about(composer):
         sweep_spec(composer(*FAST, "solver.depth_of_cut=delay", "solver.surface_nodes_per_step=4"))
     with pytest.warns(UserWarning, match="solver.max_iterations = 5 is ignored"):
         sweep_spec(composer(*FAST, "solver.integrator=rk4", "solver.max_iterations=5"))
+    with pytest.warns(UserWarning, match="solver.coarse_steps = 4 is ignored for model improved"):
+        sweep_spec(composer(*FAST, "model=improved", "solver.coarse_steps=4"))

@@ -114,3 +114,50 @@ def test_coarse_steps_are_recorded_in_the_run():
     result = sim.run(*STABLE)
     assert result.metrics[METRIC_INDEX["coarse_fraction"]] == 1.0
     assert result.metrics[METRIC_INDEX["force_evaluations_per_step"]] < 0.3
+
+
+@pytest.mark.parametrize(
+    "point, stop",
+    [(STABLE, 1.0), (UNSTABLE, 2.0)],  # the perturbation dies out; settles
+)
+def test_the_early_stops_fire_at_check_interval_ends_with_coarse_steps(point, stop):
+    """A coarse step never crosses the end of a check interval, where both stops test."""
+    label, fine = simulate_point(*point)
+    coarse_label, coarse = simulate_point(*point, coarse_steps=4)
+    assert coarse["early_stop"] == fine["early_stop"] == stop
+    assert coarse_label == label
+    check_steps = SolverOptions().check_steps
+    assert coarse["steps"] % check_steps == 0
+    assert coarse["steps"] < SolverOptions().n_steps
+    assert coarse["coarse_fraction"] > 0.5
+
+
+def test_a_point_whose_delay_allows_no_coarse_step_runs_as_with_steps_of_dt():
+    # dt = 5 ms resolves t_n0 = 75 ms by 15 steps: a step of 2 dt would resolve it by 7.5
+    options = {"dt": 5e-3, "duration": 20.0, "window": 5.0}
+    _, fine = simulate_point(*STABLE, **options)
+    _, coarse = simulate_point(*STABLE, coarse_steps=4, **options)
+    assert coarse["coarse_fraction"] == 0.0
+    for name, value in fine.items():
+        assert coarse[name] == pytest.approx(value, rel=1e-12, abs=1e-300), name
+
+
+def test_inside_a_coarse_step_the_surface_the_blade_meets_is_linear_in_time():
+    """The filled depth of cut is n U − (that surface): n U − d has no curvature inside a
+    coarse step, while U and d themselves do."""
+    coarse = 4
+    run = simulate(*STABLE, coarse_steps=coarse, **SMOOTH)
+    blades = DrillString().n_blades
+    back = blades * run.bit_position.values - run.depth_of_cut.values
+    n = (back.size - 1) // coarse * coarse
+    pieces = back[: n + 1]
+    for k in range(1, coarse):  # second differences at the stored steps inside
+        inside = pieces[k:n:coarse]
+        before, after = pieces[k - 1 : n : coarse], pieces[k + 1 : n + 1 : coarse]
+        curvature = np.abs(after - 2 * inside + before)
+        assert np.max(curvature) < 1e-9 * np.max(np.abs(np.diff(back)))
+    # across the ends of coarse steps the surface does bend (it is U a blade sector ago)
+    ends = pieces[coarse:n:coarse]
+    after, before = pieces[coarse + 1 : n + 1 : coarse], pieces[coarse - 1 : n - 1 : coarse]
+    bend = np.abs(after - 2 * ends + before)
+    assert np.max(bend) > 1e-6 * np.max(np.abs(np.diff(back)))

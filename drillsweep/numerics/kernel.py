@@ -110,6 +110,14 @@ class KeyedCache(FunctionCache):
         return (sig, codegen.magic_tuple(), self._key)
 
 
+@njit(inline="always", error_model="numpy")
+def blade_surface(u0, d0, u1, d1, blades, inv_h):
+    """The surface the blade meets, n U − d, at a coarse step's start and its rate: linear
+    in time over the step, the depth of cut inside is n U(τ) − that."""
+    back0 = blades * u0 - d0
+    return back0, (blades * u1 - d1 - back0) * inv_h
+
+
 def _assemble(law, integrator, depth, coarse_steps=False):
     """The kernel's Python function for the parts (law and depth are namespaces), with
     coarse steps in smooth phases where ``coarse_steps`` is true."""
@@ -132,6 +140,21 @@ def _assemble(law, integrator, depth, coarse_steps=False):
     setup_step, within, restart = integrator.setup_step, integrator.within, integrator.restart
     present_accelerations = integrator.present_accelerations
     far_from_switches, keeps_sign = contacts.far_from_switches, contacts.keeps_sign
+
+    @njit(inline="always", error_model="numpy")
+    def stays_in_contact(u0, v0, a0, a1, d0, u1, d1, blades, dt, coarse, d_margin):
+        """Whether the depth of cut a coarse step fills in (``blade_surface``, with U the
+        method's cubic) stays above ``d_margin`` at every stored step inside it."""
+        inv_h = 1.0 / (coarse * dt)
+        back0, back_rate = blade_surface(u0, d0, u1, d1, blades, inv_h)
+        jerk = (a1 - a0) * inv_h
+        for k in range(1, coarse):
+            tau = k * dt
+            u, _, _ = within(u0, v0, a0, jerk, tau)
+            if blades * u - (back0 + back_rate * tau) <= d_margin:
+                return False
+        return True
+
     start_watch, watch = statistics.start_watch, statistics.watch
     start_block, accumulate = statistics.start_block, statistics.accumulate
     store_block, settled = statistics.store_block, statistics.settled
@@ -242,6 +265,9 @@ def _assemble(law, integrator, depth, coarse_steps=False):
                 evaluations += used
                 if not attempt:
                     break
+                # kept where nothing switches inside: the velocities keep their signs,
+                # the branches the step was solved with are those of its end, and the
+                # depth of cut stays above the margin at every stored step inside
                 if (
                     not stops
                     and used < max_iterations
@@ -250,6 +276,10 @@ def _assemble(law, integrator, depth, coarse_steps=False):
                     and far_from_switches(v1, au1, w1, ap1, d1, d_margin, h_coarse)
                     and keeps_sign(v0_, a_u0, au1, h_coarse)
                     and keeps_sign(w0_, a_phi0, ap1, h_coarse)
+                    and branches == switching(d1, v1, w1, False, False)
+                    and stays_in_contact(
+                        u0_, v0_, a_u0, au1, dep[i], u1, d1, blades, dt, coarse, d_margin
+                    )
                 ):
                     break
                 attempt = False  # discarded: the step of dt instead
@@ -313,8 +343,7 @@ def _assemble(law, integrator, depth, coarse_steps=False):
             # ---- commit steps i+1 .. i+stride: inside a coarse step the method's
             # interpolant, and d with the surface the blade meets (U − d/n) linear in time
             if stride > 1:
-                back0 = blades * u0_ - dep[i]
-                back_rate = (blades * u1 - d1 - back0) * inv_h_coarse
+                back0, back_rate = blade_surface(u0_, dep[i], u1, d1, blades, inv_h_coarse)
                 jerk_u = (a_u - start_u) * inv_h_coarse
                 jerk_phi = (a_phi - start_phi) * inv_h_coarse
             u_prev, p_prev = u0_, p0_
