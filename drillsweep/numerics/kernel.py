@@ -232,6 +232,7 @@ def _assemble(law, integrator, depth, coarse_steps=False):
         d_margin = COARSE_DEPTH_MARGIN * d0
         mem_coarse = mem
         in_a_row = False
+        retry_at = 0
         coarse_stored = 0
         start_u, start_phi, back0, back_rate, jerk_u, jerk_phi = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
         inv_h_coarse = 1.0 / h_coarse
@@ -243,6 +244,7 @@ def _assemble(law, integrator, depth, coarse_steps=False):
             # state allows one, then, if it is discarded, the step of dt
             attempt = (
                 coarse > 1
+                and i >= retry_at
                 and not stick
                 and not rest
                 and i + coarse <= n_steps
@@ -282,7 +284,10 @@ def _assemble(law, integrator, depth, coarse_steps=False):
                     )
                 ):
                     break
-                attempt = False  # discarded: the step of dt instead
+                # discarded: the step of dt instead, and the next attempt not before
+                # a coarse step's length has passed (a switch is near)
+                attempt = False
+                retry_at = i + coarse
             if attempt:
                 # a coarse step: clear of every switch, so the contact logic has nothing
                 # to settle; its end accelerations are the step's
