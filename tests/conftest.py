@@ -1,5 +1,6 @@
 """Fixtures shared by the test modules."""
 
+import numpy as np
 import pytest
 
 from drillsweep.config import compose_config
@@ -35,3 +36,10 @@ def serial_map(tmp_path_factory):
     cfg = compose_config(*FAST, "model=original", "parallel.n_jobs=1", *outputs(tmp_path, "s"))
     stability_map, _, spec = run(cfg)
     return stability_map, spec
+
+
+def speed_error(run, reference, ref_dt):
+    """Largest difference of a run's rotation speed from a finer reference run's, at the
+    run's stored steps (``ref_dt`` divides the run's step)."""
+    stride = int(round(float(run.time[1]) / ref_dt))
+    return np.max(np.abs(run.rotation_speed.values - reference.rotation_speed.values[::stride]))

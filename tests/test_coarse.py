@@ -3,6 +3,7 @@ step, stored steps filled with its own interpolant, the fine step near every swi
 
 import numpy as np
 import pytest
+from conftest import speed_error
 
 from drillsweep import DrillString, ParameterError, simulate, simulate_point
 from drillsweep.outputs import METRIC_INDEX
@@ -11,11 +12,6 @@ from drillsweep.solver import Simulator, SolverOptions
 STABLE = (7.336, 0.6416)  # Table 2, parameter 1: smooth, no switch after the kick
 UNSTABLE = (2.934, 1.099)  # Table 2, parameter 3: a limit cycle through axial rest
 SMOOTH = {"duration": 4.0, "window": 1.0, "early_stop": False, "depth_of_cut": "delay"}
-
-
-def _speed_error(run, reference, ref_dt):
-    stride = int(round(float(run.time[1]) / ref_dt))
-    return np.max(np.abs(run.rotation_speed.values - reference.rotation_speed.values[::stride]))
 
 
 @pytest.fixture(scope="module")
@@ -32,11 +28,11 @@ def test_a_smooth_run_takes_only_coarse_steps_of_second_order_in_their_length(re
         run = simulate(*STABLE, dt=dt, coarse_steps=coarse, **SMOOTH)
         assert run.attrs["coarse_fraction"] == 1.0  # every stored step lies in a coarse one
         lengths.append(coarse * dt)
-        errors.append(_speed_error(run, ref, ref_dt))
+        errors.append(speed_error(run, ref, ref_dt))
         # the same method as steps of dt = h throughout: same error, to within the
         # interpolant's share at the stored steps inside
         fine = simulate(*STABLE, dt=coarse * dt, **SMOOTH)
-        assert errors[-1] == pytest.approx(_speed_error(fine, ref, ref_dt), rel=0.3)
+        assert errors[-1] == pytest.approx(speed_error(fine, ref, ref_dt), rel=0.3)
     order = np.polyfit(np.log(lengths), np.log(errors), 1)[0]
     assert order == pytest.approx(2.0, abs=0.1)
 

@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import speed_error
 
 from drillsweep import DrillString, ParameterError, rightmost_root, simulate, simulate_point
 from drillsweep.laws import ImprovedLaw
@@ -47,11 +48,6 @@ def test_unperturbed_drilling_stays_stationary_to_round_off(point, depth_of_cut,
         assert run.attrs["max_delay"] == pytest.approx(delay, rel=1e-9)
 
 
-def _speed_error(run, reference, ref_dt):
-    stride = int(round(float(run.time[1]) / ref_dt))
-    return np.max(np.abs(run.rotation_speed.values - reference.rotation_speed.values[::stride]))
-
-
 @pytest.fixture(scope="module")
 def smooth_reference():
     ref_dt = 2.5e-5
@@ -63,7 +59,7 @@ def test_linear_acceleration_method_is_second_order(smooth_reference, depth_of_c
     reference, ref_dt = smooth_reference
     steps = np.array([4e-3, 2e-3, 1e-3, 5e-4])
     errors = [
-        _speed_error(_run(STABLE, dt=dt, depth_of_cut=depth_of_cut), reference, ref_dt)
+        speed_error(_run(STABLE, dt=dt, depth_of_cut=depth_of_cut), reference, ref_dt)
         for dt in steps
     ]
     order = np.polyfit(np.log(steps), np.log(errors), 1)[0]
@@ -74,7 +70,7 @@ def test_the_two_integrators_agree(smooth_reference):
     reference, ref_dt = smooth_reference  # RK4
     kick_size = 0.1 * reference.attrs["rotation_speed_top"]
     la = _run(STABLE, dt=2.5e-4)
-    assert _speed_error(la, reference, ref_dt) < 1e-6 * kick_size
+    assert speed_error(la, reference, ref_dt) < 1e-6 * kick_size
 
 
 def test_the_two_depth_formulations_agree_on_smooth_runs():
@@ -127,7 +123,7 @@ def test_improved_law_converges_as_the_step_is_halved():
     ref_dt = 1.25e-4
     reference = _run(STABLE, "improved", dt=ref_dt)
     errors = np.array(
-        [_speed_error(_run(STABLE, "improved", dt=dt), reference, ref_dt) for dt in steps]
+        [speed_error(_run(STABLE, "improved", dt=dt), reference, ref_dt) for dt in steps]
     )
     assert np.all(np.diff(errors) < 0)
     # from its own equilibrium the kicked run's error is a few 1e-6 rad/s, and part of it
