@@ -17,9 +17,9 @@ Beside it, the floor-based limit of the same run: the floor loop of
 law's row phases for that model) is timed in this process just before the sweep, and
 points × mean steps per point × its ns per step ÷ the 2 workers, summed over the
 models, is the time the maps' first runs would take if every step cost the floor. It
-leaves out what the label check adds (the candidate cells run again at dt/2 and with
-a perturbed kick), process start-up and writing the maps; ``wall_over_floor_limit`` is
-the ratio.
+leaves out what the label check adds (the candidate cells run again with a perturbed
+kick, and those that keep their motion again at dt/2), process start-up and writing
+the maps; ``wall_over_floor_limit`` is the ratio.
 """
 
 import subprocess

@@ -15,9 +15,10 @@ model, 4 % of the stick band's cells whose label it called determined changed th
 label at a further halving of the step, none of those the motion check calls so
 (docs/reproduction.md).
 
-The check costs two more runs per checked cell. ``check.labels = all`` checks every
-cell (``make paper``); ``candidates`` (the default) checks only the cells whose label
-could change, by a rule on the first run's own metrics (``candidates``):
+The check costs up to two more runs per checked cell: the sweep (``sweep.check_labels``)
+reruns at dt/2 only the cells the kicked rerun leaves determined. ``check.labels = all``
+checks every cell (``make paper``); ``candidates`` (the default) checks only the cells
+whose label could change, by a rule on the first run's own metrics (``candidates``):
 
 * the label involves stick, bounce or a failure, or the cell lies in the stick band
   (ω0 < 2), where motions coexist;

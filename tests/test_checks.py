@@ -6,8 +6,10 @@ from conftest import FAST
 
 from drillsweep import ParameterError
 from drillsweep.checks import DETERMINED, PRESUMED, UNDETERMINED, candidates, determination
+from drillsweep.maps import label_points
 from drillsweep.outputs import METRIC_INDEX, N_METRICS
-from drillsweep.sweep import sweep_map, sweep_spec
+from drillsweep.storage import load_tiles
+from drillsweep.sweep import check_specs, execute, sweep_map, sweep_spec
 
 # a strip across the stick band and the stationary boundary of the original model
 GRID = ("grid.omega0_min=0.5", "grid.omega0_max=6.5", "grid.n_omega0=13",
@@ -94,6 +96,37 @@ def test_the_cells_the_check_skips_are_determined_in_the_full_check(tmp_path):
     checked = ~presumed
     assert np.array_equal(codes_full[checked], codes_quick[checked])
     np.testing.assert_array_equal(full.label.values, quick.label.values)
+
+
+def test_the_half_step_rerun_takes_only_the_cells_the_kicked_rerun_leaves_determined(
+    tmp_path, composer
+):
+    common = ("model=original", *GRID, "parallel.progress=false", "check.labels=all",
+              f"output.run_dir={tmp_path}/runs", f"output.path={tmp_path}/all.nc")  # fmt: skip
+    codes = sweep_map(*common).determined.values.ravel()
+    spec = sweep_spec(composer(*common))
+    half_step, kicked = check_specs(spec)
+
+    def tiles(of):
+        return load_tiles(of.run_dir, of.fingerprint, of.n_points, N_METRICS)
+
+    def codes_of(reruns):
+        first = tiles(spec)
+        metrics = [saved["metrics"] for _, saved in reruns]
+        labels = [label_points(of, saved) for of, saved in reruns]
+        every = np.arange(spec.n_points)
+        return determination(label_points(spec, first), labels, every, first["metrics"], metrics)
+
+    kick = tiles(kicked)
+    assert kick["done"].all()
+    by_kick = codes_of([(kicked, kick)])
+    assert (by_kick == UNDETERMINED).sum() > 0  # cells the half step is spared ...
+    np.testing.assert_array_equal(tiles(half_step)["done"], by_kick == DETERMINED)
+    # ... whose reruns at dt/2, run now, change no code: the map's are those of both
+    # reruns of every cell
+    every_half, _ = execute(half_step)
+    both = codes_of([(half_step, every_half), (kicked, kick)])
+    np.testing.assert_array_equal(codes, both)
 
 
 def test_check_settings_are_validated_by_name(composer):
