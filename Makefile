@@ -53,7 +53,7 @@ $(BENCH_STAMP): $(STAMP)
 	touch $(BENCH_STAMP)
 
 bench: $(BENCH_STAMP) ## run the benchmarks (about 15 min), write results/bench.json
-	$(PY) benchmarks/kernel_floor.py results/bench.json
+	$(PY) benchmarks/kernel_floor.py results/bench.json --fresh
 	$(PY) benchmarks/compile_time.py results/bench.json
 	$(PY) benchmarks/peer_jitcdde.py results/bench.json
 	$(PY) benchmarks/coarse_steps.py results/bench.json

@@ -256,7 +256,8 @@ def main() -> None:
         text = ", ".join(f"{label} {share:.0%}" for label, share in shares.items())
         print(f"{model}: estimated share of the Fig. 5 map's kernel time by label: {text}")
     if len(sys.argv) > 1:
-        write_section(sys.argv[1], "kernel", results, fresh=True)
+        # ``--fresh`` (make bench, whose first step this is) starts the file anew
+        write_section(sys.argv[1], "kernel", results, fresh="--fresh" in sys.argv[2:])
 
 
 if __name__ == "__main__":

@@ -19,12 +19,18 @@ def best_of(function, repeats: int) -> float:
 
 
 def write_section(path: str | Path, name: str, results: dict, *, fresh: bool = False) -> None:
-    """Store ``results`` under ``name`` in the JSON file ``path`` (started anew if ``fresh``)."""
+    """Store ``results`` under ``name`` in the JSON file ``path`` (started anew if ``fresh``).
+
+    The file is replaced whole (written beside it, then renamed), so that a benchmark
+    stopped while writing leaves the sections before it as they were.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     data = {} if fresh or not path.exists() else json.loads(path.read_text())
     data[name] = results
-    path.write_text(json.dumps(data, indent=2))
+    partial = path.with_name(path.name + ".partial")
+    partial.write_text(json.dumps(data, indent=2))
+    partial.replace(path)
 
 
 def timed_sweep(tmp: str, name: str, *overrides: str) -> float:

@@ -67,16 +67,21 @@ def axis_label(coordinate: xr.DataArray) -> str:
     return f"{name} [{coordinate.attrs.get('units', '1')}]"
 
 
-UNDETERMINED_HATCH = "xxxx"  # over the cells whose label the numerics decide (checks.py)
+UNDETERMINED_HATCH = "xxxx"  # over the cells whose label the numerics do not decide (checks.py)
+INFERRED_HATCH = "...."  # over the cells adaptive refinement labelled without a run (refine.py)
 
 
-def _undetermined(stability_map: xr.Dataset, dims) -> np.ndarray | None:
-    """Cells flagged undetermined, over ``dims``; None for a map without the flag."""
-    if "determined" not in stability_map:
-        return None
-    from .checks import UNDETERMINED
+def _flagged(stability_map: xr.Dataset, dims) -> dict:
+    """The cells flagged undetermined (``determined``) and inferred (``inferred``), over
+    ``dims``: {code of ``checks.py``: mask}, for the flags some cell carries."""
+    from .checks import INFERRED, UNDETERMINED
 
-    return stability_map["determined"].transpose(*dims).values == UNDETERMINED
+    masks = {}
+    if "determined" in stability_map:
+        masks[UNDETERMINED] = stability_map["determined"].transpose(*dims).values == UNDETERMINED
+    if "inferred" in stability_map:  # a refined map's, with the label check on or off
+        masks[INFERRED] = stability_map["inferred"].transpose(*dims).values == 1
+    return {code: mask for code, mask in masks.items() if mask.any()}
 
 
 def _cell_edges(centres: np.ndarray) -> np.ndarray:
@@ -87,8 +92,8 @@ def _cell_edges(centres: np.ndarray) -> np.ndarray:
     return np.concatenate([[2 * centres[0] - middle[0]], middle, [2 * centres[-1] - middle[-1]]])
 
 
-def _hatch_cells(ax, columns: np.ndarray, rows: np.ndarray, mask: np.ndarray) -> None:
-    """Hatch the cells of ``mask`` (rows, columns), each as its own rectangle."""
+def _hatch_cells(ax, columns: np.ndarray, rows: np.ndarray, mask: np.ndarray, hatch) -> None:
+    """Hatch the cells of ``mask`` (rows, columns) with ``hatch``, each as its own rectangle."""
     from matplotlib.collections import PatchCollection
     from matplotlib.patches import Rectangle
 
@@ -97,9 +102,7 @@ def _hatch_cells(ax, columns: np.ndarray, rows: np.ndarray, mask: np.ndarray) ->
         Rectangle((x[j], y[i]), x[j + 1] - x[j], y[i + 1] - y[i]) for i, j in np.argwhere(mask)
     ]
     ax.add_collection(
-        PatchCollection(
-            cells, facecolor="none", edgecolor="k", linewidth=0.0, hatch=UNDETERMINED_HATCH
-        )
+        PatchCollection(cells, facecolor="none", edgecolor="k", linewidth=0.0, hatch=hatch)
     )
 
 
@@ -111,7 +114,8 @@ def plot_map(stability_map, ax=None, *, title: str | None = None, legend=True):
     a map with more dims (``ds.sel(crushing_angle=135)``, ``ds.isel(nu=10)``); the axes
     are labelled with the coordinates' long names and units. The legend stands outside
     the axes, right of the map. Cells whose label the numerics do not decide (the map's
-    ``determined`` flag) are hatched.
+    ``determined`` flag) are cross-hatched, and those adaptive refinement labelled
+    without a run (``grid.refine``) dotted.
     """
     from matplotlib.colors import BoundaryNorm, ListedColormap
     from matplotlib.patches import Patch
@@ -131,10 +135,20 @@ def plot_map(stability_map, ax=None, *, title: str | None = None, legend=True):
         norm=norm,
         shading="nearest",
     )
-    undetermined = _undetermined(stability_map, (rows, columns))
+    from .checks import UNDETERMINED
+
+    flagged = _flagged(stability_map, (rows, columns))
+    hatches = {
+        code: (UNDETERMINED_HATCH, "label undetermined")
+        if code == UNDETERMINED
+        else (INFERRED_HATCH, "label inferred, not simulated")
+        for code in flagged
+    }
     two_d = min(stability_map.sizes[rows], stability_map.sizes[columns]) > 1
-    if undetermined is not None and undetermined.any():
-        _hatch_cells(ax, stability_map[columns].values, stability_map[rows].values, undetermined)
+    for code, mask in flagged.items():
+        _hatch_cells(
+            ax, stability_map[columns].values, stability_map[rows].values, mask, hatches[code][0]
+        )
     if two_d:
         for curve in stationary_boundary(stability_map):
             ax.plot(curve[:, 0], curve[:, 1], color="k", lw=1.5)
@@ -144,10 +158,8 @@ def plot_map(stability_map, ax=None, *, title: str | None = None, legend=True):
             Patch(color=LABEL_COLOURS[LABEL_NAMES[c]], label=LABEL_NAMES[c].replace("_", " "))
             for c in present
         ]
-        if undetermined is not None and undetermined.any():
-            handles.append(
-                Patch(facecolor="white", hatch=UNDETERMINED_HATCH, label="label undetermined")
-            )
+        for hatch, name in hatches.values():
+            handles.append(Patch(facecolor="white", hatch=hatch, label=name))
         handles.append(plt.Line2D([], [], color="k", lw=1.5, label="stationary boundary"))
         ax.legend(
             handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7,

@@ -1,12 +1,16 @@
 """Adaptive refinement (``grid.refine``): which cells it simulates, and the maps it makes."""
 
+import matplotlib
 import numpy as np
 import pytest
 from conftest import FAST, outputs
+from matplotlib.collections import PatchCollection
 
-from drillsweep import ParameterError
+from drillsweep import ParameterError, plot_map
 from drillsweep.refine import lattice, refine
 from drillsweep.sweep import run, sweep_spec
+
+matplotlib.use("Agg")
 
 
 def _lookup(truth, calls=None):
@@ -81,6 +85,14 @@ def test_a_refined_sweep_is_the_full_sweep_where_it_simulates_and_resumes(tmp_pa
     assert "adaptive refinement" in refined.linear_growth_rate.attrs["comment"]
     np.testing.assert_array_equal(rate < 0, exact < 0)
     assert (rate[..., ::4, ::4] == exact[..., ::4, ::4]).all()
+    # the figure dots the inferred cells, one patch each, and says so in its legend
+    plane = refined.isel(axial_damping_ratio=0)
+    ax = plot_map(plane)
+    dotted = [
+        c for c in ax.collections if isinstance(c, PatchCollection) and c.get_hatch() == "...."
+    ]
+    assert len(dotted) == 1 and len(dotted[0].get_paths()) == int((plane.inferred == 1).sum())
+    assert "label inferred, not simulated" in [t.get_text() for t in ax.get_legend().get_texts()]
     again, summary, _ = run(_config(tmp_path, "refined", *grid, "grid.refine=2"))
     assert summary.computed_points == 0  # every simulated point came from its tiles
     np.testing.assert_array_equal(again.inferred.values, refined.inferred.values)
