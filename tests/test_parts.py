@@ -123,6 +123,32 @@ def test_a_step_that_does_not_turn_forward_takes_the_sawtooth_at_its_start():
     assert original.factors(lp, ROWS, phases, 0.01, 2e-4) == (1.0, 1.0)
 
 
+MEANS = [(1.0, improved.SAWTOOTH_PARTS, 0.5), (2.0, improved.SAWTOOTH_PARTS, 0.5),
+         (1.0, improved.UNITY_PARTS, 1.0)]  # fmt: skip
+
+
+@pytest.mark.parametrize(("peak", "parts", "mean"), MEANS)
+def test_rows_that_all_take_their_mean_give_the_peak_times_the_mean_exactly(peak, parts, mean):
+    # the slowest row advances A chips; from R A = 2 on every row's weight toward S's
+    # mean is one, and the factors are peak × mean to the last bit (the sum over the
+    # rows would give it to a few ulp); below, the rows' sum, which tends to it
+    rng = np.random.default_rng(13)
+    resolved, depth = 16.0, 2e-4
+    threshold = 2.0 / resolved * depth / ROWS[6, 0]  # the angle at which R A = 2
+    for turned in threshold * np.concatenate([[1.0], 1.0 + rng.random(50) * 20.0]):
+        phases = np.zeros((2, ROWS.shape[1]))
+        phases[0] = rng.random(ROWS.shape[1])
+        assert cutting_factors(phases, turned, depth, peak, parts, resolved) == (
+            peak * mean, peak * mean)  # fmt: skip
+    below = threshold * (1.0 - 1e-6)
+    phases[0] = rng.random(ROWS.shape[1])
+    torque, weight = cutting_factors(phases, below, depth, peak, parts, resolved)
+    assert torque == pytest.approx(peak * mean, rel=1e-6)
+    assert weight == pytest.approx(peak * mean, rel=1e-6)
+    if parts is improved.SAWTOOTH_PARTS:  # the slowest row's blend still holds its chips
+        assert torque != peak * mean
+
+
 @pytest.mark.parametrize(("turned", "depth"), [(0.02, 2e-4), (3e-3, 5e-5), (-0.01, 2e-4)])
 def test_a_unit_sawtooth_goes_through_the_rows_and_gives_one(turned, depth):
     rng = np.random.default_rng(3)

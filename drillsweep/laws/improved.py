@@ -10,8 +10,9 @@ eqs. 3 and 7-8, as in the original law (``original.py``).
 Reading of the paper (docs/model.md): eq. 17 is implemented, not eq. 18 (which does not
 follow from eqs. 13-14 with eq. 17). Its mean is 1/2, so it halves the mean cutting
 force; ``sawtooth_peak = 2`` gives the mean-preserving variant. ``sawtooth = "unity"``
-sets S ≡ 1 and goes through the same rows, their integrals and phases: it must
-reproduce the original law to rounding, an invariant the tests check.
+sets S ≡ 1 and goes through the same rows, their integrals and phases (except in steps
+where every row takes its mean whole, below): it must reproduce the original law to
+rounding, an invariant the tests check.
 
 The sawtooth is far faster than any time step the string needs (Δα_k is a few
 milliradians at d ≈ 0.2 mm): the kernel therefore uses the exact average of S_ck over
@@ -129,7 +130,10 @@ def _row_parts(integral, value, step_averaged, step_mean):
         (d / turned) · Σ_k rows[4, k] · (2 × integral_k): one reciprocal for all rows.
         The integrals are computed in a loop of their own, with no sum carried from row
         to row, and the sums follow in row order; split so, the step measured 5-8 %
-        faster than with the sums inside the rows' loop.
+        faster than with the sums inside the rows' loop. Where every row takes S's mean
+        whole (R A_k ≥ 2 for all k: every step of a cell that does not come near stick,
+        at the default chip cutoff), the factors are that mean times the peak, taken
+        without the loop.
         """
         peak = lp[L_PEAK]
         resolved = lp[L_RESOLVED]
@@ -142,6 +146,15 @@ def _row_parts(integral, value, step_averaged, step_mean):
                 torque += rows[0, k] * value(phases[0, k])
                 weight += rows[1, k] * value(phases[0, k])
             return peak * torque, peak * weight
+        if resolved * scale * rows[6, 0] >= 2.0:
+            # every row, the slowest too (rows[6]), advances 2 / R chips or more: each
+            # takes S's mean whole, and the weights of rows 0 and 1 sum to one, so both
+            # factors are the peak times S's mean over a chip, whatever the angle turned.
+            # The sum over the rows below gives the same to rounding; this is exact, and
+            # leaves the step's chain of dependent operations (its predicted angle ->
+            # the factors -> its accelerations) without the rows' loop and sums
+            full = peak * (0.5 * step_mean(1.0))
+            return full, full
         for k in range(n_rows):
             chips = scale * rows[3, k]
             exact = integral(phases[0, k], chips)
