@@ -37,7 +37,15 @@ from omegaconf import DictConfig, OmegaConf
 
 from . import __version__
 from .axes import PLANE_AXES, Axis, combinations, parameter_axes, plane_axes, plane_points
-from .checks import CHECK_MODES, DETERMINED, INFERRED, UNDETERMINED, candidates, determination
+from .checks import (
+    CHECK_MODES,
+    DETERMINED,
+    INFERRED,
+    PRESUMED,
+    UNDETERMINED,
+    candidates,
+    determination,
+)
 from .config import drillstring_from_config, section
 from .executors import WorkersDied, run_unordered
 from .laws import BitRockLaw, make_law
@@ -916,11 +924,15 @@ def check_labels(spec: SweepSpec, merged: dict, labels=None, simulated=None):
     # rerun finds undetermined needs no other: the kicked rerun (steps of dt) goes first,
     # and the rerun at dt/2, which costs twice as many steps, takes only the cells it
     # leaves determined. The codes are those of both reruns of every checked cell; on
-    # the original Fig. 5 map the dt/2 rerun is spared 23 % of its steps
-    codes, remaining, reran = None, checked, []
-    for recheck in (kicked, half_step):
+    # the Fig. 5 maps the dt/2 rerun is spared 22 % (original) and 16 % (improved) of its
+    # steps
+    codes = np.full(spec.n_points, PRESUMED, dtype=np.int8)  # what no rerun reaches
+    remaining, reran = checked, [0, 0]
+    for k, recheck in enumerate((kicked, half_step)):
+        if remaining.size == 0:  # nothing (left) to rerun: no sweep, no folder of its own
+            break
         saved, _ = execute(recheck, only=remaining)
-        reran.append(remaining.size)
+        reran[k] = remaining.size
         found = determination(
             labels,
             [label_points(recheck, saved)],
@@ -930,10 +942,7 @@ def check_labels(spec: SweepSpec, merged: dict, labels=None, simulated=None):
             spec.amplitude_tolerance,
             spec.fraction_tolerance,
         )
-        if codes is None:
-            codes = found
-        else:
-            codes[remaining] = found[remaining]
+        codes[remaining] = found[remaining]
         remaining = remaining[found[remaining] == DETERMINED]
     if simulated is not None:
         codes[~simulated] = INFERRED

@@ -129,6 +129,19 @@ def test_the_half_step_rerun_takes_only_the_cells_the_kicked_rerun_leaves_determ
     np.testing.assert_array_equal(codes, both)
 
 
+def test_a_grid_with_no_candidate_runs_no_recheck(tmp_path):
+    # stationary cells far from every threshold and from another label: all presumed,
+    # and neither rerun starts (no folder of its own beside the first runs')
+    grid = ("grid.omega0_min=8", "grid.omega0_max=11", "grid.n_omega0=3",
+            "grid.nu_min=0.4", "grid.nu_max=0.8", "grid.n_nu=2")  # fmt: skip
+    paths = (f"output.run_dir={tmp_path}/runs", f"output.path={tmp_path}/m.nc")
+    checked = sweep_map("model=original", *grid, "parallel.progress=false", *paths)
+    assert (checked.label.values == 0).all()
+    assert (checked.determined.values == PRESUMED).all()
+    folders = [p.name for p in (tmp_path / "runs").iterdir()]
+    assert folders == ["original-" + checked.attrs["fingerprint"][:12]]
+
+
 def test_check_settings_are_validated_by_name(composer):
     with pytest.raises(ParameterError, match="check.labels"):
         sweep_spec(composer(*FAST, "check.labels=some"))

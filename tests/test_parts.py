@@ -163,6 +163,13 @@ def test_a_unit_sawtooth_goes_through_the_rows_and_gives_one(turned, depth):
 def test_row_weights_sum_to_one_and_phases_advance_by_whole_chips():
     assert ROWS[0].sum() == pytest.approx(1.0, rel=1e-14)
     assert ROWS[1].sum() == pytest.approx(1.0, rel=1e-14)
+
+    class AnnularRows(ImprovedLaw):  # rows that leave the centre of the face uncut
+        def row_radii(self, drillstring):
+            return np.linspace(0.2, 1.0, self.n_rows + 1) * drillstring.bit_radius
+
+    with pytest.raises(ValueError, match="torque weights sum to 0.96"):
+        AnnularRows().row_tables(DrillString())
     assert np.all(ROWS[6] == ROWS[3].min())
     phases = np.zeros((2, ROWS.shape[1]))
     phases[0] = 0.25

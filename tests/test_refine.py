@@ -1,6 +1,7 @@
 """Adaptive refinement (``grid.refine``): which cells it simulates, and the maps it makes."""
 
 import matplotlib
+import matplotlib.pyplot
 import numpy as np
 import pytest
 from conftest import FAST, outputs
@@ -93,6 +94,7 @@ def test_a_refined_sweep_is_the_full_sweep_where_it_simulates_and_resumes(tmp_pa
     ]
     assert len(dotted) == 1 and len(dotted[0].get_paths()) == int((plane.inferred == 1).sum())
     assert "label inferred, not simulated" in [t.get_text() for t in ax.get_legend().get_texts()]
+    matplotlib.pyplot.close(ax.figure)
     again, summary, _ = run(_config(tmp_path, "refined", *grid, "grid.refine=2"))
     assert summary.computed_points == 0  # every simulated point came from its tiles
     np.testing.assert_array_equal(again.inferred.values, refined.inferred.values)

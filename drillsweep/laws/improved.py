@@ -283,6 +283,15 @@ class ImprovedLaw(BitRockLaw):
         tables[4] = 0.5 * tables[0] * tables[2]
         tables[5] = 0.5 * tables[1] * tables[2]
         tables[6] = tables[3].min()
+        # the rows must cover the bit face from its axis to its radius: ``factors``
+        # (where every row takes its mean) and ``mean_factor`` take each weight row to
+        # sum to one
+        for row, name in ((0, "torque"), (1, "weight-on-bit")):
+            if abs(tables[row].sum() - 1.0) > 1e-12:
+                raise ValueError(
+                    f"the cutter rows' {name} weights sum to {tables[row].sum():.15g}, not 1: "
+                    "row_radii must run from 0 to the bit radius"
+                )
         return tables
 
     def blend_rate(self, dt: float) -> float:
