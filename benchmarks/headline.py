@@ -8,6 +8,9 @@ default dt = 1 ms, the one whose maps change in 0.4 % (original) and 1.2 % (impr
 the cells at dt/2 (``make paper``, results/paper/numbers.json). The maps are then
 compared cell by cell with the committed ones in results/paper/, which ``make paper``
 computed with the same code: the headline is only a headline if it is the same map.
+Where the committed map's check calls a cell undetermined, rounding alone (another host
+or compiler, a kernel change that moves the last bit) may move its label; the cells it
+calls determined must all agree, and are counted apart.
 The machines are virtual: the share of CPU time the host took for other guests during
 the run ("steal", from /proc/stat) is recorded beside the wall time, since a wall time
 is only comparable between runs with similar steal.
@@ -32,6 +35,8 @@ import numpy as np
 import xarray as xr
 from kernel_floor import floor_ns_per_step
 from report import write_section
+
+from drillsweep.checks import DETERMINED
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = ("original", "improved")
@@ -92,8 +97,13 @@ def run() -> dict:
                 committed = ROOT / "results" / "paper" / f"fig5_{model}.nc"
                 if committed.exists():
                     with xr.open_dataset(committed) as old:
-                        entry["cells_differing_from_committed_map"] = int(
-                            np.sum(old.label.values != new.label.values)
+                        differ = old.label.values != new.label.values
+                        entry["cells_differing_from_committed_map"] = int(differ.sum())
+                        # where the committed map's check decides the label, rounding (another
+                        # host, compiler or kernel) must not move it: the figure to hold at 0
+                        decided = old.determined.values == DETERMINED
+                        entry["determined_cells_differing_from_committed_map"] = int(
+                            (differ & decided).sum()
                         )
                 results["models"][model] = entry
     points = results["grid_points_per_model"] * len(MODELS)
@@ -123,9 +133,11 @@ def main() -> None:
         print(f"  CPU steal by the host during the run: {results['cpu_steal_share']:.0%}")
     for model, entry in results["models"].items():
         differing = entry.get("cells_differing_from_committed_map", "n/a")
+        decided = entry.get("determined_cells_differing_from_committed_map", "n/a")
         print(
             f"  {model}: {entry['mean_steps_per_point']:.0f} steps per point, "
-            f"{differing} cells differ from results/paper/fig5_{model}.nc"
+            f"{differing} cells differ from results/paper/fig5_{model}.nc "
+            f"({decided} of them determined there)"
         )
     if len(sys.argv) > 1:
         write_section(sys.argv[1], "headline", results)
