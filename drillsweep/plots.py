@@ -71,17 +71,20 @@ UNDETERMINED_HATCH = "xxxx"  # over the cells whose label the numerics do not de
 INFERRED_HATCH = "...."  # over the cells adaptive refinement labelled without a run (refine.py)
 
 
-def _flagged(stability_map: xr.Dataset, dims) -> dict:
-    """The cells flagged undetermined (``determined``) and inferred (``inferred``), over
-    ``dims``: {code of ``checks.py``: mask}, for the flags some cell carries."""
-    from .checks import INFERRED, UNDETERMINED
+def _flagged(stability_map: xr.Dataset, dims) -> list:
+    """The flagged cells over ``dims``, as (mask, hatch, legend entry), for each flag some
+    cell carries: undetermined (the ``determined`` variable) and inferred (``inferred``,
+    a refined map's, with the label check on or off)."""
+    from .checks import UNDETERMINED
 
-    masks = {}
+    flags = []
     if "determined" in stability_map:
-        masks[UNDETERMINED] = stability_map["determined"].transpose(*dims).values == UNDETERMINED
-    if "inferred" in stability_map:  # a refined map's, with the label check on or off
-        masks[INFERRED] = stability_map["inferred"].transpose(*dims).values == 1
-    return {code: mask for code, mask in masks.items() if mask.any()}
+        mask = stability_map["determined"].transpose(*dims).values == UNDETERMINED
+        flags.append((mask, UNDETERMINED_HATCH, "label undetermined"))
+    if "inferred" in stability_map:
+        mask = stability_map["inferred"].transpose(*dims).values == 1
+        flags.append((mask, INFERRED_HATCH, "label inferred, not simulated"))
+    return [flag for flag in flags if flag[0].any()]
 
 
 def _cell_edges(centres: np.ndarray) -> np.ndarray:
@@ -135,20 +138,10 @@ def plot_map(stability_map, ax=None, *, title: str | None = None, legend=True):
         norm=norm,
         shading="nearest",
     )
-    from .checks import UNDETERMINED
-
     flagged = _flagged(stability_map, (rows, columns))
-    hatches = {
-        code: (UNDETERMINED_HATCH, "label undetermined")
-        if code == UNDETERMINED
-        else (INFERRED_HATCH, "label inferred, not simulated")
-        for code in flagged
-    }
     two_d = min(stability_map.sizes[rows], stability_map.sizes[columns]) > 1
-    for code, mask in flagged.items():
-        _hatch_cells(
-            ax, stability_map[columns].values, stability_map[rows].values, mask, hatches[code][0]
-        )
+    for mask, hatch, _ in flagged:
+        _hatch_cells(ax, stability_map[columns].values, stability_map[rows].values, mask, hatch)
     if two_d:
         for curve in stationary_boundary(stability_map):
             ax.plot(curve[:, 0], curve[:, 1], color="k", lw=1.5)
@@ -158,7 +151,7 @@ def plot_map(stability_map, ax=None, *, title: str | None = None, legend=True):
             Patch(color=LABEL_COLOURS[LABEL_NAMES[c]], label=LABEL_NAMES[c].replace("_", " "))
             for c in present
         ]
-        for hatch, name in hatches.values():
+        for _, hatch, name in flagged:
             handles.append(Patch(facecolor="white", hatch=hatch, label=name))
         handles.append(plt.Line2D([], [], color="k", lw=1.5, label="stationary boundary"))
         ax.legend(

@@ -142,10 +142,10 @@ def _assemble(law, integrator, depth, coarse_steps=False):
     far_from_switches, keeps_sign = contacts.far_from_switches, contacts.keeps_sign
 
     @njit(inline="always", error_model="numpy")
-    def stays_in_contact(u0, v0, a0, a1, d0, u1, d1, blades, dt, coarse, d_margin):
-        """Whether the depth of cut a coarse step fills in (``blade_surface``, with U the
-        method's cubic) stays above ``d_margin`` at every stored step inside it."""
-        inv_h = 1.0 / (coarse * dt)
+    def stays_in_contact(u0, v0, a0, a1, d0, u1, d1, blades, dt, coarse, inv_h, d_margin):
+        """Whether the depth of cut a coarse step (of ``coarse`` steps of ``dt``, 1/h =
+        ``inv_h``) fills in (``blade_surface``, with U the method's cubic) stays above
+        ``d_margin`` at every stored step inside it."""
         back0, back_rate = blade_surface(u0, d0, u1, d1, blades, inv_h)
         jerk = (a1 - a0) * inv_h
         for k in range(1, coarse):
@@ -280,7 +280,18 @@ def _assemble(law, integrator, depth, coarse_steps=False):
                     and keeps_sign(w0_, a_phi0, ap1, h_coarse)
                     and branches == switching(d1, v1, w1, False, False)
                     and stays_in_contact(
-                        u0_, v0_, a_u0, au1, dep[i], u1, d1, blades, dt, coarse, d_margin
+                        u0_,
+                        v0_,
+                        a_u0,
+                        au1,
+                        dep[i],
+                        u1,
+                        d1,
+                        blades,
+                        dt,
+                        coarse,
+                        inv_h_coarse,
+                        d_margin,
                     )
                 ):
                     break

@@ -202,29 +202,24 @@ def make(law, depth):
         ap1 = sp1 - cut_phi * d_pred * f_t
         au1 = su1 - cut_u * d_pred * f_w
         p1_a, u1_a, d_a, j_a, lag_a, dd_a, dlag_a, key_a = 0.0, 0.0, 0.0, 0, 0.0, 0.0, 0.0, math.nan
-        predicted = False
-        if step_averaged:
-            # the end of the step predicted with the previous step's factors: the new
-            # factors are the step-average over the angle turned to it, and the look-up
-            # at it does not wait for them, so the processor computes the two side by
-            # side; the first evaluation moves the look-up to the angle the new factors
-            # give through its derivative (see move_limit). Where the new factors are
-            # the previous ones (every row at its mean in both steps), the first
-            # candidate is the predicted end itself, and its look-up is left to the
-            # first evaluation, which takes it unmoved: the same values
-            turned = p_turn + sixth_dt2 * ap1
-            f_t_new, f_w_new = factors(lp, rows, phases, turned, dep[i])
-            predicted = f_t_new != f_t or f_w_new != f_w
-            if predicted:
-                p1_a = p0_ + turned
-                u1_a = u_base + sixth_dt2 * au1
-                d_a, j_a, lag_a, dd_a, dlag_a, key_a = depth_of(
-                    par, pos, vel, ang, spd, surface, i, t1, u1_a, v_base + half_dt * au1,
-                    p1_a, w_base + half_dt * ap1, dt, j_lag, lower_node, lower_old,
-                )  # fmt: skip
-            f_t, f_w = f_t_new, f_w_new
-        else:
-            f_t, f_w = factors(lp, rows, phases, p_turn + sixth_dt2 * ap1, dep[i])
+        # the law's factors over the angle turned to the end predicted with the previous
+        # step's factors. For a step-averaged law whose factors moved, the look-up at
+        # that end does not wait for them (the processor computes the two side by side),
+        # and the first evaluation moves it to the angle the new factors give through its
+        # derivative (see move_limit). Where they did not move (every row at its mean in
+        # both steps), the first candidate is the predicted end itself, and its look-up
+        # is left to the first evaluation, which takes it unmoved: the same values
+        turned = p_turn + sixth_dt2 * ap1
+        f_t_new, f_w_new = factors(lp, rows, phases, turned, dep[i])
+        predicted = step_averaged and (f_t_new != f_t or f_w_new != f_w)
+        if predicted:
+            p1_a = p0_ + turned
+            u1_a = u_base + sixth_dt2 * au1
+            d_a, j_a, lag_a, dd_a, dlag_a, key_a = depth_of(
+                par, pos, vel, ang, spd, surface, i, t1, u1_a, v_base + half_dt * au1,
+                p1_a, w_base + half_dt * ap1, dt, j_lag, lower_node, lower_old,
+            )  # fmt: skip
+        f_t, f_w = f_t_new, f_w_new
         ap1 = sp1 - cut_phi * d_pred * f_t
         au1 = su1 - cut_u * d_pred * f_w
         branches = (0.0, 0.0, 0.0, 0.0)
