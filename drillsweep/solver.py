@@ -298,6 +298,7 @@ class Simulator:
             self.law.kernel_key(),
             self.options.coarse_steps > 1,
         )
+        self._par_template, self._opt_template = self._templates()
         self.kernel_seconds = 0.0  # time spent inside the compiled kernel
         self.compile_seconds = 0.0  # time spent compiling or loading it
 
@@ -310,30 +311,23 @@ class Simulator:
         rotation_speed, feed_velocity = to_dimensional(omega0, nu, self.drillstring)
         return self.law.stationary(self.drillstring, rotation_speed, feed_velocity)
 
-    def _pack(self, omega0: float, nu: float):
+    def _templates(self):
+        """The kernel's parameters that do not depend on the point (``_pack``), built once."""
         ds, opts = self.drillstring, self.options
-        steady = self.stationary(omega0, nu)
         par = np.zeros(layout.N_PAR)
         par[layout.P_MASS], par[layout.P_INERTIA] = ds.mass, ds.inertia
         par[layout.P_INV_MASS], par[layout.P_INV_INERTIA] = 1.0 / ds.mass, 1.0 / ds.inertia
         par[layout.P_CA], par[layout.P_CT] = ds.axial_damping, ds.torsional_damping
         par[layout.P_KA], par[layout.P_KT] = ds.axial_stiffness, ds.torsional_stiffness
-        par[layout.P_W0] = steady.weight_on_bit
-        par[layout.P_V0], par[layout.P_OMEGA0] = steady.feed_velocity, steady.rotation_speed
-        par[layout.P_PHI0] = steady.twist_offset
         par[layout.P_BLADES] = ds.n_blades
         par[layout.P_DT] = opts.dt
         par[layout.P_KICK] = opts.kick
         par[layout.P_AXIAL_KICK] = opts.axial_kick
         par[layout.P_REST_PROPORTIONAL] = float(opts.rest_torque == "proportional")
-        sector = 2.0 * math.pi / ds.n_blades
-        nodes = max(
-            8, math.ceil(sector / (steady.rotation_speed * opts.dt) * opts.surface_nodes_per_step)
-        )
-        par[layout.P_NODE_SPACING] = sector / nodes
-        par[layout.P_NODES_PER_RAD] = nodes / sector
         par[layout.P_EARLY_TOL] = opts.early_stop_tolerance
         par[layout.P_ITER_TOL] = opts.iteration_tolerance
+        par[layout.P_SETTLE_TOL] = opts.settle_tolerance
+        par[layout.P_SETTLE_FRACTION_TOL] = opts.settle_fraction_tolerance
         opt = np.zeros(layout.N_OPT, dtype=np.int64)
         opt[layout.O_STEPS] = opts.n_steps
         opt[layout.O_WINDOW] = int(round(opts.window / opts.dt))
@@ -345,9 +339,24 @@ class Simulator:
         # stop compares cover at least the window its statistics then report
         opt[layout.O_SETTLE_HALF] = max(1, -(-int(opt[layout.O_WINDOW]) // (2 * opts.check_steps)))
         opt[layout.O_SETTLE_CHECKS] = opts.settle_checks
+        return par, opt
+
+    def _pack(self, omega0: float, nu: float):
+        """The kernel's parameters at (ω0, ν): the templates with the point's stationary
+        state, surface nodes and coarse step; (par, opt, surface nodes, stationary state)."""
+        ds, opts = self.drillstring, self.options
+        steady = self.stationary(omega0, nu)
+        par, opt = self._par_template.copy(), self._opt_template.copy()
+        par[layout.P_W0] = steady.weight_on_bit
+        par[layout.P_V0], par[layout.P_OMEGA0] = steady.feed_velocity, steady.rotation_speed
+        par[layout.P_PHI0] = steady.twist_offset
+        sector = 2.0 * math.pi / ds.n_blades
+        nodes = max(
+            8, math.ceil(sector / (steady.rotation_speed * opts.dt) * opts.surface_nodes_per_step)
+        )
+        par[layout.P_NODE_SPACING] = sector / nodes
+        par[layout.P_NODES_PER_RAD] = nodes / sector
         opt[layout.O_COARSE] = opts.coarse_at(steady.rotation_speed, ds)
-        par[layout.P_SETTLE_TOL] = opts.settle_tolerance
-        par[layout.P_SETTLE_FRACTION_TOL] = opts.settle_fraction_tolerance
         return par, opt, nodes, steady
 
     def _arguments(self, par, opt, metrics):
@@ -387,7 +396,44 @@ class Simulator:
     def run(self, omega0: float, nu: float) -> PointResult:
         """Simulate one point; a numerical failure is returned as a status, never raised."""
         self.check_point(omega0, nu)
-        par, opt, nodes, steady = self._pack(float(omega0), float(nu))
+        status, metrics = self._simulate(float(omega0), float(nu))
+        label = classify(
+            status,
+            metrics,
+            self.options.stationary_tolerance,
+            self.options.bounce_tolerance,
+            self.options.decay_rate,
+            self.options.decay_ceiling,
+        )
+        return PointResult(label=label, status=status, metrics=metrics)
+
+    def run_many(self, omega0: np.ndarray, nu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Simulate points (ω0, ν) in turn: (statuses int8 (P,), metrics (P, N_METRICS)).
+
+        A sweep's path: every point is checked before the first run (as ``run`` checks
+        its one), and no label is decided, the map deciding them from the metrics.
+        Each point's metrics are those ``run`` gives it, to the last bit.
+        """
+        omega0, nu = check_plane_point(np.atleast_1d(omega0), np.atleast_1d(nu))
+        if omega0.shape != nu.shape:
+            raise ParameterError("nu", nu.shape, f"one value per omega0 value {omega0.shape}")
+        if omega0.size:
+            if np.any(nu <= 0.0):
+                raise ParameterError(
+                    "nu", float(nu[nu <= 0.0][0]), "> 0 for a simulation (ν = 0 does not drill)"
+                )
+            # the shortest stationary delay is at the fastest rotation
+            rotation_speed, _ = to_dimensional(float(omega0.max()), 1.0, self.drillstring)
+            self.options.check_resolves_delay(rotation_speed, self.drillstring)
+        statuses = np.empty(omega0.size, dtype=np.int8)
+        metrics = np.empty((omega0.size, N_METRICS))
+        for k in range(omega0.size):
+            statuses[k], metrics[k] = self._simulate(float(omega0[k]), float(nu[k]))
+        return statuses, metrics
+
+    def _simulate(self, omega0: float, nu: float) -> tuple[int, np.ndarray]:
+        """(status, metrics) of one run at a point already checked."""
+        par, opt, nodes, steady = self._pack(omega0, nu)
         if self._surface.shape[0] != nodes:
             self._surface = np.empty(nodes)
         metrics = np.zeros(N_METRICS)
@@ -402,16 +448,8 @@ class Simulator:
             kept = metrics[[layout.M_STEPS, layout.M_TIME, layout.M_D0]]
             metrics[:] = np.nan
             metrics[[layout.M_STEPS, layout.M_TIME, layout.M_D0]] = kept
-        self._last = (float(omega0), float(nu), steady, int(metrics[layout.M_STEPS]))
-        label = classify(
-            status,
-            metrics,
-            self.options.stationary_tolerance,
-            self.options.bounce_tolerance,
-            self.options.decay_rate,
-            self.options.decay_ceiling,
-        )
-        return PointResult(label=label, status=int(status), metrics=metrics)
+        self._last = (omega0, nu, steady, int(metrics[layout.M_STEPS]))
+        return int(status), metrics
 
     def trajectory(self, every: int = 1) -> xr.Dataset:
         """Time series of the last run, every ``every``-th step, as a Dataset with units."""

@@ -49,6 +49,7 @@ from .checks import (
 from .config import drillstring_from_config, section
 from .executors import WorkersDied, run_unordered
 from .laws import BitRockLaw, make_law
+from .numerics.layout import M_STEPS
 from .outputs import LABEL_NAMES, N_METRICS
 from .parameters import DrillString
 from .plane import to_dimensional
@@ -483,11 +484,7 @@ def run_tile(physics: Physics, omega0: np.ndarray, nu: np.ndarray, indices: np.n
     worker's ``compute_host()``.
     """
     simulator = Simulator(physics.drillstring, physics.law, physics.solver)
-    statuses = np.empty(indices.size, dtype=np.int8)
-    metrics = np.empty((indices.size, N_METRICS))
-    for k, (w, v) in enumerate(zip(omega0, nu, strict=True)):
-        result = simulator.run(float(w), float(v))
-        statuses[k], metrics[k] = result.status, result.metrics
+    statuses, metrics = simulator.run_many(omega0, nu)
     return indices, statuses, metrics, simulator.kernel_seconds, compute_host()
 
 
@@ -517,6 +514,21 @@ class SweepSummary:
     kernel_seconds: float  # summed over workers
     label_counts: dict
     inferred_points: int = 0  # labelled by adaptive refinement without a run
+    computed_steps: int = 0  # time steps of the points computed
+    workers: int | None = None  # local worker processes (None: a Dask cluster's)
+    reruns: tuple = ()  # (name, SweepSummary) of each rerun of the label check
+
+    @property
+    def kernel_share(self) -> float | None:
+        """The share of the local workers' time spent in the kernel."""
+        if not self.workers or self.wall_seconds <= 0:
+            return None
+        return self.kernel_seconds / (self.workers * self.wall_seconds)
+
+    def _cost(self) -> str:
+        share = self.kernel_share
+        kernel = f", {share:.0%} of the workers' time in the kernel" if share is not None else ""
+        return f"{self.computed_steps:.3g} steps in {self.wall_seconds:.1f} s{kernel}"
 
     def __str__(self) -> str:
         counts = ", ".join(f"{name} {count}" for name, count in self.label_counts.items())
@@ -524,10 +536,15 @@ class SweepSummary:
         inferred = (
             f", {self.inferred_points} inferred by refinement" if self.inferred_points else ""
         )
+        reruns = "".join(
+            f"; label check, {name}: {rerun.computed_points} points computed "
+            f"({rerun._cost()}), {rerun.reused_points} reused"
+            for name, rerun in self.reruns
+        )
         return (
             f"{self.computed_points} points computed ({rate:.1f} points/s, "
-            f"{self.computed_tiles} tiles), {self.reused_points} reused from saved tiles"
-            f"{inferred}; labels: {counts}"
+            f"{self.computed_tiles} tiles, {self._cost()}), {self.reused_points} reused "
+            f"from saved tiles{inferred}; labels: {counts}{reruns}"
         )
 
 
@@ -751,6 +768,7 @@ def execute(
     _warn_of_mixed_hosts(spec, saved)
     from .maps import label_points
 
+    computed = todo[saved["done"][todo]]
     summary = SweepSummary(
         computed_points=int(wanted.sum() - initially_done),
         reused_points=initially_done,
@@ -758,6 +776,8 @@ def execute(
         wall_seconds=time.perf_counter() - start,
         kernel_seconds=kernel_seconds,
         label_counts=label_counts(label_points(spec, saved)),
+        computed_steps=int(np.nansum(saved["metrics"][computed, M_STEPS])),
+        workers=spec.n_jobs if spec.backend == "loky" else None,
     )
     return saved, summary
 
@@ -808,13 +828,15 @@ def run(cfg: DictConfig, *, on_tile: Callable[[int], None] | None = None, spec=N
     from .storage import write_dataset
 
     spec = spec or sweep_spec(cfg)
+    reruns = []
     if spec.refine:
         merged, summary, labels, simulated = execute_refined(spec, on_tile=on_tile)
-        determined = check_labels(spec, merged, labels, simulated)
+        determined = check_labels(spec, merged, labels, simulated, reruns=reruns)
         stability_map = build_map(spec, merged, determined, labels, simulated)
     else:
         merged, summary = execute(spec, on_tile=on_tile)
-        stability_map = build_map(spec, merged, check_labels(spec, merged))
+        stability_map = build_map(spec, merged, check_labels(spec, merged, reruns=reruns))
+    summary = dataclasses.replace(summary, reruns=tuple(reruns))
     try:
         write_dataset(stability_map, spec.output_path)
     except OSError as error:
@@ -863,6 +885,8 @@ def execute_refined(spec: SweepSpec, *, on_tile: Callable[[int], None] | None = 
         kernel_seconds=sum(r[1].kernel_seconds for r in rounds),
         label_counts=label_counts(labels),
         inferred_points=int((~simulated).sum()),
+        computed_steps=sum(r[1].computed_steps for r in rounds),
+        workers=rounds[0][1].workers if rounds else None,
     )
     return merged, summary, labels, simulated
 
@@ -885,12 +909,13 @@ def check_specs(spec: SweepSpec) -> tuple[SweepSpec, SweepSpec]:
     )
 
 
-def check_labels(spec: SweepSpec, merged: dict, labels=None, simulated=None):
+def check_labels(spec: SweepSpec, merged: dict, labels=None, simulated=None, reruns=None):
     """The ``determined`` codes of the grid (``checks.py``), or None when not checked.
 
     ``labels`` (P,): every cell's label where some were inferred (``execute_refined``),
     whose ``simulated`` mask (P,) limits the check to the simulated cells; an inferred
-    cell gets the code ``INFERRED``.
+    cell gets the code ``INFERRED``. The (name, SweepSummary) of each rerun is appended
+    to the list ``reruns`` if one is given.
     """
     if spec.check == "off":
         return None
@@ -931,7 +956,9 @@ def check_labels(spec: SweepSpec, merged: dict, labels=None, simulated=None):
     for k, recheck in enumerate((kicked, half_step)):
         if remaining.size == 0:  # nothing (left) to rerun: no sweep, no folder of its own
             break
-        saved, _ = execute(recheck, only=remaining)
+        saved, rerun = execute(recheck, only=remaining)
+        if reruns is not None:
+            reruns.append((("kick changed", "dt/2")[k], rerun))
         reran[k] = remaining.size
         found = determination(
             labels,

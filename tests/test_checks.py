@@ -9,7 +9,7 @@ from drillsweep.checks import DETERMINED, PRESUMED, UNDETERMINED, candidates, de
 from drillsweep.maps import label_points
 from drillsweep.outputs import METRIC_INDEX, N_METRICS
 from drillsweep.storage import load_tiles
-from drillsweep.sweep import check_specs, execute, sweep_map, sweep_spec
+from drillsweep.sweep import check_specs, execute, run, sweep_map, sweep_spec
 
 # a strip across the stick band and the stationary boundary of the original model
 GRID = ("grid.omega0_min=0.5", "grid.omega0_max=6.5", "grid.n_omega0=13",
@@ -103,8 +103,8 @@ def test_the_half_step_rerun_takes_only_the_cells_the_kicked_rerun_leaves_determ
 ):
     common = ("model=original", *GRID, "parallel.progress=false", "check.labels=all",
               f"output.run_dir={tmp_path}/runs", f"output.path={tmp_path}/all.nc")  # fmt: skip
-    codes = sweep_map(*common).determined.values.ravel()
-    spec = sweep_spec(composer(*common))
+    checked_map, summary, spec = run(composer(*common))
+    codes = checked_map.determined.values.ravel()
     half_step, kicked = check_specs(spec)
 
     def tiles(of):
@@ -127,6 +127,19 @@ def test_the_half_step_rerun_takes_only_the_cells_the_kicked_rerun_leaves_determ
     every_half, _ = execute(half_step)
     both = codes_of([(half_step, every_half), (kicked, kick)])
     np.testing.assert_array_equal(codes, both)
+
+    # the summary reports each phase's points and steps, as its tiles hold them
+    steps = METRIC_INDEX["steps"]
+    assert summary.computed_steps == checked_map.steps.values.sum()
+    assert [name for name, _ in summary.reruns] == ["kick changed", "dt/2"]
+    (_, by_kicked), (_, by_half) = summary.reruns
+    assert by_kicked.computed_points == spec.n_points
+    assert by_kicked.computed_steps == kick["metrics"][:, steps].sum()
+    assert by_half.computed_points == (by_kick == DETERMINED).sum()
+    halved = by_kick == DETERMINED
+    assert by_half.computed_steps == every_half["metrics"][halved, steps].sum()
+    assert f"label check, dt/2: {by_half.computed_points} points computed" in str(summary)
+    assert 0.0 < summary.kernel_share <= 1.0
 
 
 def test_a_grid_with_no_candidate_runs_no_recheck(tmp_path):

@@ -677,3 +677,37 @@ def test_the_improved_law_at_the_default_step_is_its_own_answer_at_an_eighth_of_
     assert coarse[1] == pytest.approx(fine[1], abs=0.01)
     coarse, fine = (amplitude_and_rest(dt, chip_cutoff=62.5) for dt in (1e-3, 1.25e-4))
     assert abs(coarse[0] / fine[0] - 1.0) > 0.03
+
+
+def test_run_many_gives_each_point_the_metrics_of_run_to_the_last_bit():
+    # the sweep's path (run_many: the parameter templates, no label) against run's,
+    # over points of every label and a drill string on which every run fails
+    from drillsweep.solver import Simulator
+
+    options = SolverOptions(duration=6.0, window=2.0)
+    points = (STABLE, (2.934, 1.099), (0.6, 1.2), (1.5, 2.1), (9.0, 0.2))
+    omega0, nu = (np.array(axis) for axis in zip(*points, strict=True))
+    for drillstring in (DrillString(), DrillString(axial_stiffness=1e12)):
+        for law in (None, ImprovedLaw()):
+            statuses, metrics = Simulator(drillstring, law, options).run_many(omega0, nu)
+            single = Simulator(drillstring, law, options)  # a fresh one: no state shared
+            for k, point in enumerate(points):
+                result = single.run(*point)
+                assert statuses[k] == result.status
+                assert np.array_equal(metrics[k].view(np.int64), result.metrics.view(np.int64))
+            assert (statuses == 0).all() == (drillstring.axial_stiffness < 1e12)
+
+
+@pytest.mark.parametrize(
+    ("omega0", "nu", "field"),
+    [((1.0, 0.0), (1.0, 1.0), "omega0"), ((1.0, 2.0), (1.0, 0.0), "nu"),
+     ((1.0, 2.0), (1.0, np.nan), "nu"), ((1.0, 2.0), (1.0,), "nu"),
+     ((1.0, 1e3), (1.0, 1.0), "solver.dt")],
+)  # fmt: skip
+def test_run_many_checks_every_point_before_the_first_run(omega0, nu, field):
+    from drillsweep.solver import Simulator
+
+    simulator = Simulator(options=SolverOptions(duration=1.0, window=0.5))
+    with pytest.raises(ParameterError, match=field.replace(".", r"\.")):
+        simulator.run_many(np.array(omega0), np.array(nu))
+    assert simulator.kernel_seconds == 0.0  # nothing ran
