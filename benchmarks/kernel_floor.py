@@ -18,12 +18,16 @@ one point of each label of the Fig. 5 maps (``REGIMES``: the stable point of Tab
 and for the other labels the cell of that label nearest the centroid of its cells,
 determined ones where the map has any), with early stop off, so that each case times
 the same number of steps. The label each case reaches is recorded beside it (the delay
-formulation can reach another). ``time_share_by_label`` then estimates which share of
-the committed Fig. 5 maps' kernel time each label takes: its cells' steps (the maps'
-``steps``) times the ns per step of its regime, surface formulation.
+formulation can reach another). Each case is timed a second time as the maps run it,
+with the default early stops on (``*_as_in_the_maps``: the kernel then accumulates each
+check interval's statistics as it steps, and the run ends where an early stop ends it;
+its ns per step are its time over its own steps). ``time_share_by_label`` then
+estimates which share of the committed Fig. 5 maps' kernel time each label takes: its
+cells' steps (the maps' ``steps``) times the ns per step of its regime as the maps run
+it, surface formulation.
 
 Protocol. A round runs every loop once, one after the other (about 30 ms in all), and
-the benchmark takes the best of 301 rounds, about 10 s. The best of repeated timings is
+the benchmark takes the best of 301 rounds, about 20 s. The best of repeated timings is
 the estimate the Python documentation recommends for ``timeit``: slower runs are the
 machine's doing, not the code's. On these hosts it matters: their speed for the kernel
 (not for the floor) changes within seconds and over minutes, and the best of 15 to 31
@@ -46,6 +50,7 @@ from report import best_of, write_section
 
 from drillsweep.laws import make_law
 from drillsweep.numerics.delay import delayed_position
+from drillsweep.numerics.layout import M_STEPS
 from drillsweep.numerics.statistics import CONTRACT
 from drillsweep.outputs import LABEL_NAMES
 from drillsweep.solver import Simulator, SolverOptions
@@ -69,6 +74,7 @@ REGIMES = {
         "stick_slip_and_bit_bounce": (0.7312, 2.0445),
     },
 }
+MAP_SUFFIX = "@maps"  # the timed loop of a case run with the maps' early stops
 NO_ROWS = np.empty(0)  # the original law: no row phases
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -151,17 +157,26 @@ def run(repeats: int = 301, duration: float = 60.0) -> dict:
         "floor_with_row_phases": lambda: floor(chips=row_chips),
     }
     reached = {}
+    map_steps = {}  # the steps of each case as the maps run it
     for model, points in REGIMES.items():
         for depth in ("delay", "surface"):
             opts = SolverOptions(
                 duration=duration, window=10.0, early_stop=False, depth_of_cut=depth
             )
             simulator = Simulator(law=make_law(model), options=opts)
+            # the kernel as the maps run it: the default options, early stops on (each
+            # check interval's statistics are accumulated as the run steps)
+            as_in_map = Simulator(
+                law=make_law(model),
+                options=SolverOptions(duration=duration, window=10.0, depth_of_cut=depth),
+            )
             for label, point in points.items():
                 # the stationary case keeps the name it had before the other regimes
                 name = f"{model}/{depth}" + ("" if label == "stationary" else f"/{label}")
                 timed[name] = lambda s=simulator, p=point: s.run(*p)
                 reached[name] = (label, point, LABEL_NAMES[simulator.run(*point).label])
+                timed[name + MAP_SUFFIX] = lambda s=as_in_map, p=point: s.run(*p)
+                map_steps[name] = int(as_in_map.run(*point).metrics[M_STEPS])
     for function in timed.values():
         function()  # compile and warm
     # rounds in which every loop runs once, one after the other, so that each ratio
@@ -171,7 +186,7 @@ def run(repeats: int = 301, duration: float = 60.0) -> dict:
     for _ in range(repeats):
         for name, function in timed.items():
             seconds[name].append(best_of(function, 1))
-    ns = {name: min(values) / steps * 1e9 for name, values in seconds.items()}
+    ns = {name: min(values) / steps * 1e9 for name, values in seconds.items()}  # early stop off
     results = {
         "steps": steps,
         "dt_s": options.dt,
@@ -185,7 +200,7 @@ def run(repeats: int = 301, duration: float = 60.0) -> dict:
         "cases": {},
     }
     for name in timed:
-        if name.startswith("floor"):
+        if name.startswith("floor") or name.endswith(MAP_SUFFIX):
             continue
         same_state = "floor_with_row_phases" if name.startswith("improved") else "floor"
         per_round = np.array(seconds[name]) / np.array(seconds["floor"])
@@ -196,6 +211,8 @@ def run(repeats: int = 301, duration: float = 60.0) -> dict:
             )
         ]
         label, point, got = reached[name]
+        # as the maps run it, the case ends where an early stop ends it: per step of its own
+        ns_map = min(seconds[name + MAP_SUFFIX]) / map_steps[name] * 1e9
         results["cases"][name] = {
             "regime": label,
             "point": point,
@@ -205,8 +222,15 @@ def run(repeats: int = 301, duration: float = 60.0) -> dict:
             "ratio_to_floor_median_of_rounds": float(np.median(per_round)),
             "ratio_to_floor_best_of_each_fifth": [float(r) for r in fifths],
             "ratio_to_floor_of_the_same_state": ns[name] / ns[same_state],
+            "steps_as_in_the_maps": map_steps[name],
+            "ns_per_step_as_in_the_maps": ns_map,
+            "ratio_to_floor_as_in_the_maps": ns_map / ns["floor"],
         }
-    results["worst_ratio_to_floor"] = max(c["ratio_to_floor"] for c in results["cases"].values())
+    cases = results["cases"].values()
+    results["worst_ratio_to_floor"] = max(c["ratio_to_floor"] for c in cases)
+    results["worst_ratio_to_floor_as_in_the_maps"] = max(
+        c["ratio_to_floor_as_in_the_maps"] for c in cases
+    )
     results["time_share_by_label"] = _time_shares(results["cases"])
     return results
 
@@ -226,7 +250,8 @@ def _time_shares(cases: dict) -> dict:
         for code, label in enumerate(LABEL_NAMES):
             name = f"{model}/surface" + ("" if label == "stationary" else f"/{label}")
             if name in cases:
-                cost[label] = float(steps[labels == code].sum()) * cases[name]["ns_per_step"]
+                per_step = cases[name]["ns_per_step_as_in_the_maps"]
+                cost[label] = float(steps[labels == code].sum()) * per_step
         total = sum(cost.values())
         shares[model] = {label: c / total for label, c in cost.items()} if total else {}
     return shares
@@ -252,6 +277,14 @@ def main() -> None:
             f"{case['ratio_to_floor_of_the_same_state']:19.2f}  {fifths}"
         )
     print(f"largest ratio to the floor over every regime: {results['worst_ratio_to_floor']:.2f}")
+    print("as the maps run each case (early stops on): ns/step and × floor")
+    for name, case in results["cases"].items():
+        print(
+            f"{name:44s} {case['ns_per_step_as_in_the_maps']:8.0f} "
+            f"{case['ratio_to_floor_as_in_the_maps']:8.2f}  ({case['steps_as_in_the_maps']} steps)"
+        )
+    worst = results["worst_ratio_to_floor_as_in_the_maps"]
+    print(f"largest ratio to the floor as the maps run the kernel: {worst:.2f}")
     for model, shares in results["time_share_by_label"].items():
         text = ", ".join(f"{label} {share:.0%}" for label, share in shares.items())
         print(f"{model}: estimated share of the Fig. 5 map's kernel time by label: {text}")
