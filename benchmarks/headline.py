@@ -23,8 +23,17 @@ models, is the time the maps' first runs would take if every step cost the floor
 leaves out what the label check adds (the candidate cells run again with a perturbed
 kick, and those that keep their motion again at dt/2), process start-up and writing
 the maps; ``wall_over_floor_limit`` is the ratio.
+
+Where the time goes: per model, each phase of the sweep (its first runs, the check's
+rerun with the kick changed and its rerun at dt/2) with its points, its steps (summed
+from its tiles), its wall time and the share of the workers' time spent in the kernel
+(both from the summary line the sweep writes to its log beside the map). The steps of
+every phase at the floor's ns per step ÷ the workers give ``floor_limit_all_steps_seconds``:
+what the whole command would take if every step of every phase cost the floor and
+nothing else took time.
 """
 
+import re
 import subprocess
 import sys
 import tempfile
@@ -37,6 +46,8 @@ from kernel_floor import floor_ns_per_step
 from report import write_section
 
 from drillsweep.checks import DETERMINED
+from drillsweep.numerics.layout import M_STEPS
+from drillsweep.outputs import LABEL_NAMES
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = ("original", "improved")
@@ -58,6 +69,41 @@ def _steal_share(before, after) -> float | None:
         return None
     spent = after - before
     return float(spent[7] / spent.sum()) if spent.sum() > 0 else None
+
+
+# the phases of a sweep's summary line (sweep.SweepSummary): the first runs, then the check's
+PHASES = (("first runs", None), ("kick changed", "check-kick"), ("dt/2", "check-half-step"))
+_COST = (
+    r"(\d+) points computed \((?:[^()]*?, )?[0-9.e+]+ steps in ([0-9.]+) s"
+    r"(?:, (\d+)% of the workers' time in the kernel)?\)"
+)
+
+
+def _phases(log: Path, runs: Path, model: str) -> dict:
+    """Points, steps, wall and kernel share of each phase of the model's sweep."""
+    line = [text for text in log.read_text().splitlines() if "points computed" in text][-1]
+    parts = line.split("; label check, ")
+    found = {}
+    for part in parts:
+        name = "first runs"
+        for candidate, _ in PHASES[1:]:
+            if part.startswith(candidate + ":"):
+                name = candidate
+        match = re.search(_COST, part)
+        if match is None:
+            continue
+        points, wall, share = match.groups()
+        found[name] = {
+            "points": int(points),
+            "wall_seconds": float(wall),
+            "kernel_share_of_worker_time": None if share is None else int(share) / 100,
+        }
+    for name, folder in PHASES:
+        where = runs if folder is None else runs / folder
+        tiles = sorted(where.glob(f"{model}-*/tile-*.npz"))
+        if name in found:
+            found[name]["steps"] = int(sum(np.load(t)["metrics"][:, M_STEPS].sum() for t in tiles))
+    return found
 
 
 def run() -> dict:
@@ -94,6 +140,15 @@ def run() -> dict:
                 results["grid_points_per_model"] = int(new.label.size)
                 results["dt_s"] = float(new.attrs["solver_dt"])
                 entry = {"mean_steps_per_point": float(new.steps.mean())}
+                # which share of the first runs' steps each label takes (their time, to
+                # the label's ns per step: kernel.time_share_by_label)
+                steps, labels = new.steps.values.ravel(), new.label.values.ravel()
+                entry["first_runs_steps_share_by_label"] = {
+                    name: float(steps[labels == code].sum() / steps.sum())
+                    for code, name in enumerate(LABEL_NAMES)
+                }
+                log = Path(f"{tmp}/fig5_{model}.log")
+                entry["phases"] = _phases(log, Path(f"{tmp}/runs"), model)
                 committed = ROOT / "results" / "paper" / f"fig5_{model}.nc"
                 if committed.exists():
                     with xr.open_dataset(committed) as old:
@@ -113,6 +168,13 @@ def run() -> dict:
     results["floor_ns_per_step"] = floor_ns
     results["floor_limit_seconds"] = limit
     results["wall_over_floor_limit"] = wall / limit
+    all_steps = sum(
+        phase["steps"] * floor_ns[m]
+        for m in MODELS
+        for phase in results["models"][m]["phases"].values()
+    )
+    results["floor_limit_all_steps_seconds"] = all_steps * 1e-9 / WORKERS
+    results["wall_over_floor_limit_all_steps"] = wall / results["floor_limit_all_steps_seconds"]
     return results
 
 
@@ -129,6 +191,11 @@ def main() -> None:
         f"{results['floor_ns_per_step']['improved']:.0f} ns per step); wall / limit "
         f"{results['wall_over_floor_limit']:.1f}"
     )
+    print(
+        f"  floor-based limit of every step of the command (first runs and label check): "
+        f"{results['floor_limit_all_steps_seconds']:.0f} s; wall / limit "
+        f"{results['wall_over_floor_limit_all_steps']:.1f}"
+    )
     if results["cpu_steal_share"] is not None:
         print(f"  CPU steal by the host during the run: {results['cpu_steal_share']:.0%}")
     for model, entry in results["models"].items():
@@ -139,6 +206,16 @@ def main() -> None:
             f"{differing} cells differ from results/paper/fig5_{model}.nc "
             f"({decided} of them determined there)"
         )
+        by_label = entry["first_runs_steps_share_by_label"]
+        shares = ", ".join(f"{name} {share:.0%}" for name, share in by_label.items())
+        print(f"    share of the first runs' steps by label: {shares}")
+        for name, phase in entry["phases"].items():
+            share = phase["kernel_share_of_worker_time"]
+            print(
+                f"    {name:12s} {phase['points']:6d} points {phase['steps']:.3g} steps "
+                f"{phase['wall_seconds']:6.1f} s"
+                + ("" if share is None else f", {share:.0%} of the workers' time in the kernel")
+            )
     if len(sys.argv) > 1:
         write_section(sys.argv[1], "headline", results)
 

@@ -7,7 +7,8 @@ What is measured, in one run:
   converges at second order). The error is the largest deviation of the rotation speed
   from the reference over samples every 10 ms, relative to the kick 0.1 Ω0. JiTCDDE's
   tolerance is lowered along a ladder until its error is no larger than our kernel's
-  at the default step; at that tolerance both are timed (best of a few repeats; our
+  at the default step; at that tolerance both are timed (best of ``ROUNDS`` interleaved
+  rounds, each running both once, so that the host's drift moves both alike; our
   kernel after a warm-up run, JiTCDDE without its one-off C compilation, which is
   reported on its own). The result is the ratio of JiTCDDE's time to ours, with both
   integrating to the end in one call and keeping the whole solution (our arrays, its
@@ -83,6 +84,7 @@ WINDOW_S = 10.0
 SAMPLE_S = 0.01  # the two solvers are compared at these times
 REFINEMENT = 16  # reference step = default step / REFINEMENT
 REPEATS = 5
+ROUNDS = 31  # interleaved rounds of the timings at equal accuracy (best of each)
 COARSE_STEPS = (4, 8)  # the kernel's coarse steps at the stable point, in dt
 COARSE_PEER_KEYS = ("tolerance_1", "meets_kernel_error", "error_relative_to_kick",
                     "accepted_steps", "seconds_per_simulation")  # fmt: skip
@@ -393,7 +395,6 @@ def _stable_point(peer, point=STABLE_POINT, coarse=1):
     omega0 = par[kernel.P_OMEGA0]
     kick = (par[kernel.P_KICK] - 1.0) * omega0
     kernel_error = _error(samples.rotation_speed.values, ref_speed, kick)
-    kernel_seconds = best_of(lambda: ours.run(*point), REPEATS)
 
     # the loosest tolerance of the ladder whose error is no larger than the kernel's
     ladder = []
@@ -436,8 +437,17 @@ def _stable_point(peer, point=STABLE_POINT, coarse=1):
 
     # timed like the kernel: one call to the end, the whole solution kept (as anchors);
     # taking the 10 ms samples costs a Python call each, timed separately
-    peer_seconds = best_of(lambda: peer.simulate(values, par, chosen, sampled=False), REPEATS)
-    sampled_seconds = best_of(lambda: peer.simulate(values, par, chosen), REPEATS)
+    # in rounds, each timing the kernel and the peer once one after the other, so that the
+    # ratio compares runs taken milliseconds apart (the host's speed moves over seconds)
+    kernel_seconds, peer_seconds, sampled_seconds = math.inf, math.inf, math.inf
+    for _ in range(ROUNDS):
+        kernel_seconds = min(kernel_seconds, best_of(lambda: ours.run(*point), 1))
+        peer_seconds = min(
+            peer_seconds, best_of(lambda: peer.simulate(values, par, chosen, sampled=False), 1)
+        )
+        sampled_seconds = min(
+            sampled_seconds, best_of(lambda: peer.simulate(values, par, chosen), 1)
+        )
     steps = int(round(DURATION_S / dt))
     return {
         "point_omega0_nu": point,
