@@ -81,7 +81,10 @@ _COST = (
 
 def _phases(log: Path, runs: Path, model: str) -> dict:
     """Points, steps, wall and kernel share of each phase of the model's sweep."""
-    line = [text for text in log.read_text().splitlines() if "points computed" in text][-1]
+    lines = [text for text in log.read_text().splitlines() if "points computed" in text]
+    if not lines:
+        raise RuntimeError(f"no summary line in {log}: the sweep did not finish")
+    line = lines[-1]
     parts = line.split("; label check, ")
     found = {}
     for part in parts:

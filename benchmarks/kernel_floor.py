@@ -19,15 +19,15 @@ and for the other labels the cell of that label nearest the centroid of its cell
 determined ones where the map has any), with early stop off, so that each case times
 the same number of steps. The label each case reaches is recorded beside it (the delay
 formulation can reach another). Each case is timed a second time as the maps run it,
-with the default early stops on (``*_as_in_the_maps``: the kernel then accumulates each
-check interval's statistics as it steps, and the run ends where an early stop ends it;
-its ns per step are its time over its own steps). ``time_share_by_label`` then
-estimates which share of the committed Fig. 5 maps' kernel time each label takes: its
-cells' steps (the maps' ``steps``) times the ns per step of its regime as the maps run
-it, surface formulation.
+with the default options, early stops on (``*_as_in_the_maps``: the kernel then
+accumulates each check interval's statistics as it steps, and the run ends where an
+early stop ends it; its ns per step are its time inside the kernel over its own
+steps). ``time_share_by_label`` then estimates which share of the committed Fig. 5
+maps' kernel time each label takes: its cells' steps (the maps' ``steps``) times the ns
+per step of its regime as the maps run it, surface formulation.
 
-Protocol. A round runs every loop once, one after the other (about 30 ms in all), and
-the benchmark takes the best of 301 rounds, about 20 s. The best of repeated timings is
+Protocol. A round runs every loop once, one after the other (about 0.2 s in all), and
+the benchmark takes the best of 301 rounds, about a minute. The best of repeated timings is
 the estimate the Python documentation recommends for ``timeit``: slower runs are the
 machine's doing, not the code's. On these hosts it matters: their speed for the kernel
 (not for the floor) changes within seconds and over minutes, and the best of 15 to 31
@@ -35,7 +35,7 @@ rounds gave the improved law ratios from 1.9 to 2.9 for the same code in consecu
 runs; the best of 301 rounds varies less between runs, but still with the host's state
 (docs/performance.md gives the spread over recorded runs). The median of the
 per-round ratios is reported beside it as a measure of how busy the host was, and the
-best ratio within each fifth of the rounds (about 2 s each) as a measure of how the
+best ratio within each fifth of the rounds (about 12 s each) as a measure of how the
 host moved during the run; the smallest of those is never above the best ratio of the
 whole run, whose kernel minimum lies in one of the fifths. ``compute_host`` names the
 processor and compiler.
@@ -125,6 +125,14 @@ def floor_ns_per_step(model: str = "original", repeats: int = 51, duration: floa
     return best_of(lambda: _floor(*args), repeats) / steps * 1e9
 
 
+def _kernel_time(simulator, point) -> float:
+    """Seconds inside the compiled kernel of one run at ``point`` (without the checks and
+    the label of ``Simulator.run``, which a sweep's tiles do not take per point)."""
+    before = simulator.kernel_seconds
+    simulator.run(*point)
+    return simulator.kernel_seconds - before
+
+
 def run(repeats: int = 301, duration: float = 60.0) -> dict:
     if repeats < 5:
         raise ValueError(f"repeats = {repeats}: at least 5 rounds (one per fifth)")
@@ -164,18 +172,18 @@ def run(repeats: int = 301, duration: float = 60.0) -> dict:
                 duration=duration, window=10.0, early_stop=False, depth_of_cut=depth
             )
             simulator = Simulator(law=make_law(model), options=opts)
-            # the kernel as the maps run it: the default options, early stops on (each
+            # the kernel as the maps run it: the default options (the 20 s window, which
+            # sets how soon the settled-motion stop may end a run), early stops on (each
             # check interval's statistics are accumulated as the run steps)
             as_in_map = Simulator(
-                law=make_law(model),
-                options=SolverOptions(duration=duration, window=10.0, depth_of_cut=depth),
+                law=make_law(model), options=SolverOptions(duration=duration, depth_of_cut=depth)
             )
             for label, point in points.items():
                 # the stationary case keeps the name it had before the other regimes
                 name = f"{model}/{depth}" + ("" if label == "stationary" else f"/{label}")
                 timed[name] = lambda s=simulator, p=point: s.run(*p)
                 reached[name] = (label, point, LABEL_NAMES[simulator.run(*point).label])
-                timed[name + MAP_SUFFIX] = lambda s=as_in_map, p=point: s.run(*p)
+                timed[name + MAP_SUFFIX] = lambda s=as_in_map, p=point: _kernel_time(s, p)
                 map_steps[name] = int(as_in_map.run(*point).metrics[M_STEPS])
     for function in timed.values():
         function()  # compile and warm
@@ -185,7 +193,10 @@ def run(repeats: int = 301, duration: float = 60.0) -> dict:
     seconds = {name: [] for name in timed}
     for _ in range(repeats):
         for name, function in timed.items():
-            seconds[name].append(best_of(function, 1))
+            if name.endswith(MAP_SUFFIX):  # the time inside the kernel, as a sweep's tiles
+                seconds[name].append(function())
+            else:
+                seconds[name].append(best_of(function, 1))
     ns = {name: min(values) / steps * 1e9 for name, values in seconds.items()}  # early stop off
     results = {
         "steps": steps,

@@ -410,9 +410,12 @@ class Simulator:
     def run_many(self, omega0: np.ndarray, nu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Simulate points (ω0, ν) in turn: (statuses int8 (P,), metrics (P, N_METRICS)).
 
-        A sweep's path: every point is checked before the first run (as ``run`` checks
-        its one), and no label is decided, the map deciding them from the metrics.
-        Each point's metrics are those ``run`` gives it, to the last bit.
+        A sweep's path: every point is checked before the first run, and no label is
+        decided, the map deciding them from the metrics. Each point's metrics are those
+        ``run`` gives it, to the last bit. The checks are ``run``'s, taken over all points
+        in turn (the plane's range, ν > 0, then dt against the delay at the fastest
+        rotation): where several points are invalid, the error names the first check
+        that fails, not the first point.
         """
         omega0, nu = check_plane_point(np.atleast_1d(omega0), np.atleast_1d(nu))
         if omega0.shape != nu.shape:

@@ -680,8 +680,8 @@ def test_the_improved_law_at_the_default_step_is_its_own_answer_at_an_eighth_of_
 
 
 def test_run_many_gives_each_point_the_metrics_of_run_to_the_last_bit():
-    # the sweep's path (run_many: the parameter templates, no label) against run's,
-    # over points of every label and a drill string on which every run fails
+    # the sweep's path (run_many: checked once, no label) against run's, over points of
+    # several labels, both laws, and a drill string on which every run fails
     from drillsweep.solver import Simulator
 
     options = SolverOptions(duration=6.0, window=2.0)
@@ -708,6 +708,7 @@ def test_run_many_checks_every_point_before_the_first_run(omega0, nu, field):
     from drillsweep.solver import Simulator
 
     simulator = Simulator(options=SolverOptions(duration=1.0, window=0.5))
-    with pytest.raises(ParameterError, match=field.replace(".", r"\.")):
+    with pytest.raises(ParameterError) as raised:
         simulator.run_many(np.array(omega0), np.array(nu))
+    assert raised.value.field == field
     assert simulator.kernel_seconds == 0.0  # nothing ran
