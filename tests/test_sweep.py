@@ -174,9 +174,14 @@ def test_interrupted_sweep_resumes_without_recomputing_finished_tiles(
     assert summary.reused_points == done
     assert summary.computed_points == reference.label.size - done
     xr.testing.assert_equal(stability_map, reference)
+    # its steps are those of the points it computed, not of the points it reused
+    reused = np.concatenate([np.load(p)["indices"] for p in saved_tiles])
+    steps = stability_map.steps.values.ravel()
+    assert summary.computed_steps == steps.sum() - steps[reused].sum() > 0
     # a third run computes nothing at all
     _, summary, _ = run(cfg)
     assert summary.computed_points == 0
+    assert summary.computed_steps == 0
 
 
 def test_netcdf_opens_in_plain_xarray_with_flag_meanings(serial_map):
