@@ -418,6 +418,8 @@ class Simulator:
         that fails, not the first point.
         """
         omega0, nu = check_plane_point(np.atleast_1d(omega0), np.atleast_1d(nu))
+        if omega0.ndim != 1:
+            raise ParameterError("omega0", omega0.shape, "a flat array of points (one axis)")
         if omega0.shape != nu.shape:
             raise ParameterError("nu", nu.shape, f"one value per omega0 value {omega0.shape}")
         if omega0.size:

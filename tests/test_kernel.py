@@ -702,7 +702,7 @@ def test_run_many_gives_each_point_the_metrics_of_run_to_the_last_bit():
     ("omega0", "nu", "field"),
     [((1.0, 0.0), (1.0, 1.0), "omega0"), ((1.0, 2.0), (1.0, 0.0), "nu"),
      ((1.0, 2.0), (1.0, np.nan), "nu"), ((1.0, 2.0), (1.0,), "nu"),
-     ((1.0, 1e3), (1.0, 1.0), "solver.dt")],
+     ((1.0, 1e3), (1.0, 1.0), "solver.dt"), (((1.0, 2.0),), ((1.0, 1.0),), "omega0")],
 )  # fmt: skip
 def test_run_many_checks_every_point_before_the_first_run(omega0, nu, field):
     from drillsweep.solver import Simulator
