@@ -191,12 +191,19 @@ class SolverOptions:
                 coarse -= 1
         return coarse
 
-    def check_point(self, omega0: float, nu: float, drillstring: DrillString) -> None:
-        """Raise before any work if (ω0, ν) cannot be simulated with these options."""
-        check_plane_point(omega0, nu)
-        if nu <= 0.0:
-            raise ParameterError("nu", nu, "> 0 for a simulation (ν = 0 does not drill)")
-        rotation_speed, _ = to_dimensional(omega0, nu, drillstring)
+    def check_point(self, omega0, nu, drillstring: DrillString) -> None:
+        """Raise before any work if (ω0, ν) cannot be simulated with these options.
+
+        ``omega0`` and ``nu`` are numbers or arrays of points; an array is checked in
+        turn for the plane's range, ν > 0, then dt against the stationary delay at its
+        fastest rotation (the shortest delay), so that the error names the first check
+        that fails.
+        """
+        omega0, nu = check_plane_point(omega0, nu)
+        if np.any(nu <= 0.0):
+            first = float(np.atleast_1d(nu)[np.atleast_1d(nu) <= 0.0][0])
+            raise ParameterError("nu", first, "> 0 for a simulation (ν = 0 does not drill)")
+        rotation_speed, _ = to_dimensional(float(np.max(omega0)), 1.0, drillstring)
         self.check_resolves_delay(rotation_speed, drillstring)
 
     def check_resolves_delay(self, rotation_speed: float, drillstring: DrillString) -> None:
@@ -302,8 +309,9 @@ class Simulator:
         self.kernel_seconds = 0.0  # time spent inside the compiled kernel
         self.compile_seconds = 0.0  # time spent compiling or loading it
 
-    def check_point(self, omega0: float, nu: float) -> None:
-        """Raise before any work if (ω0, ν) cannot be simulated with these options."""
+    def check_point(self, omega0, nu) -> None:
+        """Raise before any work if (ω0, ν), numbers or arrays of points, cannot be
+        simulated with these options (``SolverOptions.check_point``)."""
         self.options.check_point(omega0, nu, self.drillstring)
 
     def stationary(self, omega0: float, nu: float) -> StationaryDrilling:
@@ -410,26 +418,19 @@ class Simulator:
     def run_many(self, omega0: np.ndarray, nu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Simulate points (ω0, ν) in turn: (statuses int8 (P,), metrics (P, N_METRICS)).
 
-        A sweep's path: every point is checked before the first run, and no label is
-        decided, the map deciding them from the metrics. Each point's metrics are those
-        ``run`` gives it, to the last bit. The checks are ``run``'s, taken over all points
-        in turn (the plane's range, ν > 0, then dt against the delay at the fastest
-        rotation): where several points are invalid, the error names the first check
-        that fails, not the first point.
+        A sweep's path: every point is checked before the first run (``check_point``
+        over the array: where several points are invalid, the error names the first
+        check that fails, not the first point), and no label is decided, the map
+        deciding them from the metrics. Each point's metrics are those ``run`` gives it,
+        to the last bit.
         """
-        omega0, nu = check_plane_point(np.atleast_1d(omega0), np.atleast_1d(nu))
+        omega0, nu = np.atleast_1d(omega0), np.atleast_1d(nu)
         if omega0.ndim != 1:
             raise ParameterError("omega0", omega0.shape, "a flat array of points (one axis)")
         if omega0.shape != nu.shape:
             raise ParameterError("nu", nu.shape, f"one value per omega0 value {omega0.shape}")
         if omega0.size:
-            if np.any(nu <= 0.0):
-                raise ParameterError(
-                    "nu", float(nu[nu <= 0.0][0]), "> 0 for a simulation (ν = 0 does not drill)"
-                )
-            # the shortest stationary delay is at the fastest rotation
-            rotation_speed, _ = to_dimensional(float(omega0.max()), 1.0, self.drillstring)
-            self.options.check_resolves_delay(rotation_speed, self.drillstring)
+            self.check_point(omega0, nu)
         statuses = np.empty(omega0.size, dtype=np.int8)
         metrics = np.empty((omega0.size, N_METRICS))
         for k in range(omega0.size):

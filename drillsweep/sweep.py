@@ -386,8 +386,7 @@ def _check_slices(spec: SweepSpec, workers: int) -> None:
     solvers = {}
     for index, physics in enumerate(spec.slices):
         omega0, nu = spec.slice_points(index)
-        # the shortest delay of the plane is at its highest rotation speed
-        physics.solver.check_point(float(omega0.max()), float(nu.min()), physics.drillstring)
+        physics.solver.check_point(omega0, nu, physics.drillstring)
         solvers[physics.solver] = None
     for solver in solvers:
         solver.check_memory(workers)
@@ -828,15 +827,15 @@ def run(cfg: DictConfig, *, on_tile: Callable[[int], None] | None = None, spec=N
     from .storage import write_dataset
 
     spec = spec or sweep_spec(cfg)
-    reruns = []
     if spec.refine:
         merged, summary, labels, simulated = execute_refined(spec, on_tile=on_tile)
-        determined = check_labels(spec, merged, labels, simulated, reruns=reruns)
+        determined, reruns = check_labels(spec, merged, labels, simulated)
         stability_map = build_map(spec, merged, determined, labels, simulated)
     else:
         merged, summary = execute(spec, on_tile=on_tile)
-        stability_map = build_map(spec, merged, check_labels(spec, merged, reruns=reruns))
-    summary = dataclasses.replace(summary, reruns=tuple(reruns))
+        determined, reruns = check_labels(spec, merged)
+        stability_map = build_map(spec, merged, determined)
+    summary = dataclasses.replace(summary, reruns=reruns)
     try:
         write_dataset(stability_map, spec.output_path)
     except OSError as error:
@@ -909,16 +908,16 @@ def check_specs(spec: SweepSpec) -> tuple[SweepSpec, SweepSpec]:
     )
 
 
-def check_labels(spec: SweepSpec, merged: dict, labels=None, simulated=None, reruns=None):
-    """The ``determined`` codes of the grid (``checks.py``), or None when not checked.
+def check_labels(spec: SweepSpec, merged: dict, labels=None, simulated=None):
+    """The ``determined`` codes of the grid (``checks.py``), or None when not checked, and
+    the (name, SweepSummary) of each rerun.
 
     ``labels`` (P,): every cell's label where some were inferred (``execute_refined``),
     whose ``simulated`` mask (P,) limits the check to the simulated cells; an inferred
-    cell gets the code ``INFERRED``. The (name, SweepSummary) of each rerun is appended
-    to the list ``reruns`` if one is given.
+    cell gets the code ``INFERRED``.
     """
     if spec.check == "off":
-        return None
+        return None, ()
     from .maps import label_points
 
     if labels is None:
@@ -952,13 +951,12 @@ def check_labels(spec: SweepSpec, merged: dict, labels=None, simulated=None, rer
     # the Fig. 5 maps the dt/2 rerun is spared 22 % (original) and 16 % (improved) of its
     # steps
     codes = np.full(spec.n_points, PRESUMED, dtype=np.int8)  # what no rerun reaches
-    remaining, reran = checked, [0, 0]
+    remaining, reran, reruns = checked, [0, 0], []
     for k, recheck in enumerate((kicked, half_step)):
         if remaining.size == 0:  # nothing (left) to rerun: no sweep, no folder of its own
             break
         saved, rerun = execute(recheck, only=remaining)
-        if reruns is not None:
-            reruns.append((("kick changed", "dt/2")[k], rerun))
+        reruns.append((("kick changed", "dt/2")[k], rerun))
         reran[k] = remaining.size
         found = determination(
             labels,
@@ -980,7 +978,7 @@ def check_labels(spec: SweepSpec, merged: dict, labels=None, simulated=None, rer
             f"{int((codes == UNDETERMINED).sum())} undetermined",
             file=sys.stderr,
         )
-    return codes
+    return codes, tuple(reruns)
 
 
 def sweep_map(*overrides: str, progress: bool = False):
