@@ -21,6 +21,11 @@ What is measured, in one run:
 * The stable point again with our kernel's coarse steps (``solver.coarse_steps`` of 4 and
   8 dt, ``COARSE_STEPS``), which cover that smooth run whole: a longer step, a larger
   error, and JiTCDDE at that error (``stable_coarse_steps``).
+* The stable point again with the kernel's fourth-order method (``solver.integrator =
+  rk4``) at a step of 5 ms, which that smooth run allows (``HIGHER_ORDER``, in both
+  depth-of-cut formulations), each against the same method at dt/16, and JiTCDDE along
+  a ladder continued to finer tolerances (``stable_higher_order``). The maps do not use
+  it: at a stick, a rest or a loss of contact the step is not resolved at 5 ms.
 * At a stick-slip point JiTCDDE runs with the same settings under a wall-clock budget,
   and the benchmark reports how far it gets and what motion it shows, next to our
   kernel's label and speeds; when the two solutions part, and when each parts from
@@ -47,7 +52,10 @@ with the kernel's own parameters from ``Simulator._pack``):
   in every component (JiTCDDE's error test is a maximum over components).
 * Initial discontinuity: the kick Φ̇(0+) = 1.1 Ω0 is applied with JiTCDDE's ``jump``
   (ending at t = 0, width ``KICK_WIDTH_S``), which also sets the derivative of the last
-  anchor from the equations, as ``adjust_diff`` would. ``step_on_discontinuities`` is not
+  anchor from the equations, as ``adjust_diff`` would. The jump's width changes Φ(0) by
+  about half the kick times the width: at 1 µs JiTCDDE's error levelled off at 1.3e-8
+  of the kick at tolerances of 1e-10 and finer; at 0.1 µs and 0.01 µs it is 4.6e-9 at
+  1e-10 and 1.4e-9 at 3e-11, the same for both widths. ``step_on_discontinuities`` is not
   available for state-dependent delays; the propagated discontinuities (where t − τ
   crosses 0) are left to the step-size control.
 """
@@ -86,11 +94,16 @@ REFINEMENT = 16  # reference step = default step / REFINEMENT
 REPEATS = 5
 ROUNDS = 31  # interleaved rounds of the timings at equal accuracy (best of each)
 COARSE_STEPS = (4, 8)  # the kernel's coarse steps at the stable point, in dt
+DEFAULT_METHOD = (SolverOptions.integrator, SolverOptions.depth_of_cut)  # the maps' method
+# the kernel's fourth-order method at the stable point, whose motion is smooth throughout:
+# (integrator, formulation, dt [s]); 5 ms resolves the delay t_n0 = 75 ms by 15 steps
+HIGHER_ORDER = (("rk4", "surface", 5e-3), ("rk4", "delay", 5e-3))
 COARSE_PEER_KEYS = ("tolerance_1", "meets_kernel_error", "error_relative_to_kick",
                     "accepted_steps", "seconds_per_simulation")  # fmt: skip
 SHARPNESS = 1e-3  # ε of the smoothed switches, relative to d0, Ω0 and V0
-KICK_WIDTH_S = 1e-6  # the kick is a jump over this interval, ending at t = 0
+KICK_WIDTH_S = 1e-8  # the kick is a jump over this interval [s], ending at t = 0
 TOLERANCES = (1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8)  # atol = rtol ladder
+FINE_TOLERANCES = (*TOLERANCES, 3e-9, 1e-9, 3e-10, 1e-10)  # against the fourth-order method
 STICK_BUDGET_S = 25.0  # wall-clock budget of each peer run at the stick-slip point
 # |x| above this many smoothing widths: tanh(|x|/ε) rounds to exactly 1 in double precision
 SATURATED_WIDTHS = 19.1
@@ -362,16 +375,24 @@ def _first_time(times, condition):
     return round(float(times[np.argmax(condition)]), 6) if np.any(condition) else None
 
 
-def _options(dt, coarse=1):
+def _options(dt, coarse=1, method=DEFAULT_METHOD):
+    integrator, formulation = method
     return SolverOptions(
-        dt=dt, duration=DURATION_S, window=WINDOW_S, early_stop=False, coarse_steps=coarse
+        dt=dt,
+        duration=DURATION_S,
+        window=WINDOW_S,
+        early_stop=False,
+        coarse_steps=coarse,
+        integrator=integrator,
+        depth_of_cut=formulation,
     )
 
 
-def _kernel_run(point, dt, coarse=1):
+def _kernel_run(point, dt, coarse=1, method=DEFAULT_METHOD):
     """Our kernel at ``point`` with step ``dt`` (and coarse steps of ``coarse`` dt in smooth
-    phases): (simulator, result, samples every SAMPLE_S)."""
-    sim = Simulator(options=_options(dt, coarse))
+    phases), ``method`` = (integrator, depth-of-cut formulation): (simulator, result,
+    samples every SAMPLE_S)."""
+    sim = Simulator(options=_options(dt, coarse, method))
     result = sim.run(*point)
     return sim, result, sim.trajectory(int(round(SAMPLE_S / dt)))
 
@@ -381,13 +402,18 @@ def _error(speed, reference, kick):
     return float(np.max(np.abs(speed - reference)) / kick)
 
 
-def _stable_point(peer, point=STABLE_POINT, coarse=1):
+def _stable_point(
+    peer, point=STABLE_POINT, coarse=1, method=DEFAULT_METHOD, dt=None, tolerances=TOLERANCES
+):
     """Errors against the fine reference and times per simulation at ``point`` (the stable
-    point, or the oscillating one), the kernel with coarse steps of ``coarse`` dt."""
-    dt = SolverOptions().dt
+    point, or the oscillating one), the kernel with ``method`` (integrator, formulation)
+    at step ``dt`` (None: the default) with coarse steps of ``coarse`` dt, JiTCDDE along
+    ``tolerances``. The reference is the same method at the default step / REFINEMENT."""
+    fine = SolverOptions().dt / REFINEMENT
+    dt = SolverOptions().dt if dt is None else dt
     # these runs also compile (or load) and warm up the kernel before it is timed
-    _, _, reference = _kernel_run(point, dt / REFINEMENT)
-    ours, _, samples = _kernel_run(point, dt, coarse)
+    _, _, reference = _kernel_run(point, fine, method=method)
+    ours, _, samples = _kernel_run(point, dt, coarse, method)
     times, ref_speed = reference.time.values, reference.rotation_speed.values
     if not np.allclose(samples.time.values, times, atol=1e-9):
         raise RuntimeError("reference and kernel samples are not at the same times")
@@ -399,7 +425,7 @@ def _stable_point(peer, point=STABLE_POINT, coarse=1):
     # the loosest tolerance of the ladder whose error is no larger than the kernel's
     ladder = []
     chosen = None
-    for tolerance in TOLERANCES:
+    for tolerance in tolerances:
         peer_times, states, reason, _ = peer.simulate(values, par, tolerance, count=True)
         if reason is not None or len(peer_times) != len(times):
             ladder.append({"tolerance_1": tolerance, "failure": reason})
@@ -418,7 +444,7 @@ def _stable_point(peer, point=STABLE_POINT, coarse=1):
             break
     meets = chosen is not None
     if not meets:
-        chosen = TOLERANCES[-1]
+        chosen = tolerances[-1]
     peer_times, states, _, _ = peer.simulate(values, par, chosen, count=True)
     accepted, rejected = peer.accepted, peer.rejected
     peer_error = _error(omega0 * (1.0 + states[:, 3]), ref_speed, kick)
@@ -453,8 +479,10 @@ def _stable_point(peer, point=STABLE_POINT, coarse=1):
         "point_omega0_nu": point,
         "duration_s": DURATION_S,
         "sample_interval_s": SAMPLE_S,
-        "reference_dt_s": dt / REFINEMENT,
+        "reference_dt_s": fine,
         "kernel": {
+            "integrator": method[0],
+            "depth_of_cut": method[1],
             "dt_s": dt,
             "coarse_steps": coarse,
             "error_relative_to_kick": kernel_error,
@@ -636,6 +664,20 @@ def run() -> dict:
             "jitcdde": {key: case["jitcdde"][key] for key in COARSE_PEER_KEYS},
             "time_ratio_jitcdde_to_kernel": case["time_ratio_jitcdde_to_kernel"],
         }
+    # the kernel's RK4 at a step the smooth motion allows, each against the same method
+    # at dt/16, and JiTCDDE at that error (its ladder continued to finer tolerances)
+    higher = {}
+    for integrator, formulation, dt in HIGHER_ORDER:
+        case = _stable_point(
+            peer, method=(integrator, formulation), dt=dt, tolerances=FINE_TOLERANCES
+        )
+        higher[f"{integrator}/{formulation}"] = {
+            "kernel": case["kernel"],
+            "reference_dt_s": case["reference_dt_s"],
+            "jitcdde": {key: case["jitcdde"][key] for key in COARSE_PEER_KEYS},
+            "jitcdde_tolerance_ladder": case["jitcdde"]["tolerance_ladder"],
+            "time_ratio_jitcdde_to_kernel": case["time_ratio_jitcdde_to_kernel"],
+        }
     stick = _stick_slip_point(peer, stable["jitcdde"]["tolerance_1"])
     return {
         "peer": "jitcdde",
@@ -645,6 +687,7 @@ def run() -> dict:
         "stable": stable,
         "oscillating": oscillating,
         "stable_coarse_steps": coarse,
+        "stable_higher_order": higher,
         "stick_slip": stick,
     }
 
@@ -730,6 +773,18 @@ def main() -> None:
             f"{case['jitcdde']['tolerance_1']:g}: "
             f"{case['jitcdde']['seconds_per_simulation'] * 1e3:.2f} ms, "
             f"{case['time_ratio_jitcdde_to_kernel']:.1f}x"
+        )
+    for name, case in results["stable_higher_order"].items():
+        ours, theirs = case["kernel"], case["jitcdde"]
+        print(
+            f"stable point, kernel {name} at dt {ours['dt_s'] * 1e3:g} ms: error "
+            f"{ours['error_relative_to_kick']:.2e} of the kick (reference: the same at "
+            f"{case['reference_dt_s'] * 1e3:g} ms), {ours['seconds_per_simulation'] * 1e3:.2f} "
+            f"ms; JiTCDDE at tolerance {theirs['tolerance_1']:g}: error "
+            f"{theirs['error_relative_to_kick']:.2e}, "
+            f"{theirs['seconds_per_simulation'] * 1e3:.2f} ms, "
+            f"{case['time_ratio_jitcdde_to_kernel']:.1f}x (meets the kernel's error: "
+            f"{theirs['meets_kernel_error']})"
         )
     k = stick["kernel"]
     print(f"stick-slip point {stick['point_omega0_nu']}, {stick['duration_s']:.0f} s:")

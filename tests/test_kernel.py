@@ -73,6 +73,17 @@ def test_the_two_integrators_agree(smooth_reference):
     assert speed_error(la, reference, ref_dt) < 1e-6 * kick_size
 
 
+def test_rk4_resolves_the_smooth_run_at_a_fifteenth_of_the_delay():
+    # the step benchmarks/peer_jitcdde.py times against JiTCDDE (5 ms, t_n0 = 75 ms),
+    # against the other method at 1/8 ms, whose own error is about 2e-8 of the kick; in
+    # the surface formulation (the chord between stored steps, second order) the RK4
+    # step at 5 ms is 7e-7 off, so this bound separates a fourth-order step from it
+    fine = _run(STABLE, dt=1.25e-4, depth_of_cut="delay")
+    rk4 = _run(STABLE, dt=5e-3, depth_of_cut="delay", integrator="rk4")
+    kick_size = 0.1 * fine.attrs["rotation_speed_top"]
+    assert speed_error(rk4, fine, 1.25e-4) < 5e-8 * kick_size
+
+
 def test_the_two_depth_formulations_agree_on_smooth_runs():
     # compared after the first few delays: the kick at t = 0 leaves a kink in U(Φ) that
     # the surface's nodes resolve to first order only while the blades pass over it
