@@ -43,7 +43,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 from kernel_floor import floor_ns_per_step
-from report import write_section
+from report import cpu_times, steal_share, write_section
 
 from drillsweep.checks import DETERMINED
 from drillsweep.numerics.layout import M_STEPS
@@ -53,22 +53,6 @@ ROOT = Path(__file__).resolve().parent.parent
 MODELS = ("original", "improved")
 TARGET_S = 120.0  # the speed issue's target for both maps with the label check
 WORKERS = 2  # conf/parallel/local.yaml
-
-
-def _cpu_times() -> np.ndarray | None:
-    """Aggregate CPU times from /proc/stat (user .. steal), or None where there is none."""
-    try:
-        fields = Path("/proc/stat").read_text().split("\n", 1)[0].split()
-    except OSError:
-        return None
-    return np.array([float(x) for x in fields[1:9]])
-
-
-def _steal_share(before, after) -> float | None:
-    if before is None or after is None:
-        return None
-    spent = after - before
-    return float(spent[7] / spent.sum()) if spent.sum() > 0 else None
 
 
 # the phases of a sweep's summary line (sweep.SweepSummary): the first runs, then the check's
@@ -124,11 +108,11 @@ def run() -> dict:
             "parallel.progress=false",
             f"hydra.sweep.dir={tmp}/hydra",
         ]
-        cpu_before = _cpu_times()
+        cpu_before = cpu_times()
         start = time.perf_counter()
         subprocess.run(command, cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
         wall = time.perf_counter() - start
-        steal = _steal_share(cpu_before, _cpu_times())
+        steal = steal_share(cpu_before, cpu_times())
         results = {
             "command": "python -m drillsweep -m +experiment=fig5 model=original,improved",
             "grid_points_per_model": None,

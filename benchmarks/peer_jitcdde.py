@@ -21,11 +21,21 @@ What is measured, in one run:
 * The stable point again with our kernel's coarse steps (``solver.coarse_steps`` of 4 and
   8 dt, ``COARSE_STEPS``), which cover that smooth run whole: a longer step, a larger
   error, and JiTCDDE at that error (``stable_coarse_steps``).
-* The stable point again with the kernel's fourth-order method (``solver.integrator =
-  rk4``) at a step of 5 ms, which that smooth run allows (``HIGHER_ORDER``, in both
-  depth-of-cut formulations), each against the same method at dt/16, and JiTCDDE along
-  a ladder continued to finer tolerances (``stable_higher_order``). The maps do not use
-  it: at a stick, a rest or a loss of contact the step is not resolved at 5 ms.
+* The stable point again with the kernel's RK4 step (``solver.integrator = rk4``) at
+  5 ms, which that smooth run allows (``HIGHER_ORDER``, in both depth-of-cut
+  formulations), each against the same method at 1/16 ms, and JiTCDDE along a ladder
+  continued to finer tolerances (``stable_higher_order``); in the delay formulation also
+  at three stable points beside it, since there the error depends on how the delay
+  falls against the stored steps (``ALIGNED_POINTS``; the worst case's ratio is
+  ``stable_higher_order_delay_worst_ratio``). The maps do not use it: at a stick, a
+  rest or a loss of contact the step is not resolved at 5 ms, and at ω0 = 12 the
+  delay, 45.9 ms, is less than the 10 steps of 5 ms the sweep asks for.
+* A work-precision diagram of the stable point (``work_precision``, drawn to
+  ``results/peer_work_precision.png`` when the results are written): each of the
+  kernel's methods at a few steps and JiTCDDE at every tolerance of the fine ladder, all
+  against one reference (RK4, delay formulation, dt/16), each timed best of
+  ``WORK_PRECISION_REPEATS`` calls (not interleaved: it shows the shape of the curves;
+  the ratios above are the measured ones).
 * At a stick-slip point JiTCDDE runs with the same settings under a wall-clock budget,
   and the benchmark reports how far it gets and what motion it shows, next to our
   kernel's label and speeds; when the two solutions part, and when each parts from
@@ -52,12 +62,12 @@ with the kernel's own parameters from ``Simulator._pack``):
   in every component (JiTCDDE's error test is a maximum over components).
 * Initial discontinuity: the kick Φ̇(0+) = 1.1 Ω0 is applied with JiTCDDE's ``jump``
   (ending at t = 0, width ``KICK_WIDTH_S``), which also sets the derivative of the last
-  anchor from the equations, as ``adjust_diff`` would. The jump's width changes Φ(0) by
-  about half the kick times the width: at 1 µs JiTCDDE's error levelled off at 1.3e-8
-  of the kick at tolerances of 1e-10 and finer; at 0.1 µs and 0.01 µs it is 4.6e-9 at
-  1e-10 and 1.4e-9 at 3e-11, the same for both widths. ``step_on_discontinuities`` is not
-  available for state-dependent delays; the propagated discontinuities (where t − τ
-  crosses 0) are left to the step-size control.
+  anchor from the equations, as ``adjust_diff`` would. The jump spreads the kick over
+  [−width, 0], a history the kernel does not have (its Φ̇ jumps at t = 0); at 1 µs that
+  set JiTCDDE's error at its finest tolerances (``kick_width_check`` compares the
+  widths ``KICK_WIDTHS_S`` at the finest tolerance), at 0.01 µs it does not.
+  ``step_on_discontinuities`` is not available for state-dependent delays; the
+  propagated discontinuities (where t − τ crosses 0) are left to the step-size control.
 """
 
 import math
@@ -72,7 +82,7 @@ from contextlib import contextmanager
 import numpy as np
 import symengine
 from jitcdde import UnsuccessfulIntegration, jitcdde, t, y
-from report import best_of, write_section
+from report import ROOT, best_of, cpu_times, steal_share, write_section
 
 from drillsweep.laws import original
 from drillsweep.numerics import layout as kernel
@@ -95,15 +105,36 @@ REPEATS = 5
 ROUNDS = 31  # interleaved rounds of the timings at equal accuracy (best of each)
 COARSE_STEPS = (4, 8)  # the kernel's coarse steps at the stable point, in dt
 DEFAULT_METHOD = (SolverOptions.integrator, SolverOptions.depth_of_cut)  # the maps' method
-# the kernel's fourth-order method at the stable point, whose motion is smooth throughout:
-# (integrator, formulation, dt [s]); 5 ms resolves the delay t_n0 = 75 ms by 15 steps
-HIGHER_ORDER = (("rk4", "surface", 5e-3), ("rk4", "delay", 5e-3))
+# the kernel's RK4 step where the motion is smooth throughout: (integrator, formulation,
+# dt [s], (ω0, ν)); 5 ms resolves the stable point's delay t_n0 = 75.0 ms by 15.0 steps.
+# In the delay formulation the error depends on where the delayed look-up falls between
+# two stored steps (the cubic Hermite interpolant is exact at the steps): at the stable
+# point t_n0 / dt = 15.0004, and at the three stable points beside it (same ν) 15.25,
+# 15.5 and 15.75, which give the look-up every alignment
+HIGHER_ORDER_DT = 5e-3
+ALIGNED_POINTS = ((7.2158, 0.6416), (7.0996, 0.6416), (6.9867, 0.6416))
+HIGHER_ORDER = (
+    ("rk4", "surface", HIGHER_ORDER_DT, STABLE_POINT),
+    ("rk4", "delay", HIGHER_ORDER_DT, STABLE_POINT),
+    *(("rk4", "delay", HIGHER_ORDER_DT, point) for point in ALIGNED_POINTS),
+)
+KICK_WIDTHS_S = (1e-6, 1e-7, 1e-8)  # the peer's kick widths compared at its finest tolerance
 COARSE_PEER_KEYS = ("tolerance_1", "meets_kernel_error", "error_relative_to_kick",
                     "accepted_steps", "seconds_per_simulation")  # fmt: skip
 SHARPNESS = 1e-3  # ε of the smoothed switches, relative to d0, Ω0 and V0
 KICK_WIDTH_S = 1e-8  # the kick is a jump over this interval [s], ending at t = 0
 TOLERANCES = (1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8)  # atol = rtol ladder
-FINE_TOLERANCES = (*TOLERANCES, 3e-9, 1e-9, 3e-10, 1e-10)  # against the fourth-order method
+FINE_TOLERANCES = (*TOLERANCES, 3e-9, 1e-9, 3e-10, 1e-10)  # against the kernel's RK4 step
+# the work-precision diagram of the stable point: the kernel's methods at these steps [s]
+WORK_PRECISION_STEPS = {
+    ("linear_acceleration", "surface"): (1e-3, 2e-3, 5e-3),
+    ("linear_acceleration", "delay"): (1e-3, 2e-3, 5e-3),
+    ("rk4", "surface"): (1e-3, 2.5e-3, 5e-3),
+    ("rk4", "delay"): (1e-3, 2.5e-3, 5e-3),
+}
+WORK_PRECISION_REFERENCE = ("rk4", "delay")  # at the default step / REFINEMENT
+WORK_PRECISION_REPEATS = 7
+FIGURE = ROOT / "results" / "peer_work_precision.png"
 STICK_BUDGET_S = 25.0  # wall-clock budget of each peer run at the stick-slip point
 # |x| above this many smoothing widths: tanh(|x|/ε) rounds to exactly 1 in double precision
 SATURATED_WIDTHS = 19.1
@@ -295,6 +326,7 @@ class Peer:
         sampled=True,
         budget_s=None,
         count=False,
+        kick_width=KICK_WIDTH_S,
     ):
         """Integrate from the kicked history until ``duration``.
 
@@ -314,7 +346,7 @@ class Peer:
         kick[3] = par[kernel.P_KICK] - 1.0
         # the kick as a jump over [−width, 0]: the anchor at t = 0 gets the kicked state
         # and the derivative the equations give there
-        dde.jump(kick, 0.0, KICK_WIDTH_S, forward=False)
+        dde.jump(kick, 0.0, kick_width, forward=False)
 
         n_samples = int(round(duration / SAMPLE_S)) if sampled else 1
         times = np.linspace(0.0, duration, n_samples + 1)
@@ -466,14 +498,16 @@ def _stable_point(
     # in rounds, each timing the kernel and the peer once one after the other, so that the
     # ratio compares runs taken milliseconds apart (the host's speed moves over seconds)
     kernel_seconds, peer_seconds, sampled_seconds = math.inf, math.inf, math.inf
+    round_ratios = []
     for _ in range(ROUNDS):
-        kernel_seconds = min(kernel_seconds, best_of(lambda: ours.run(*point), 1))
-        peer_seconds = min(
-            peer_seconds, best_of(lambda: peer.simulate(values, par, chosen, sampled=False), 1)
-        )
+        kernel_round = best_of(lambda: ours.run(*point), 1)
+        peer_round = best_of(lambda: peer.simulate(values, par, chosen, sampled=False), 1)
+        kernel_seconds = min(kernel_seconds, kernel_round)
+        peer_seconds = min(peer_seconds, peer_round)
         sampled_seconds = min(
             sampled_seconds, best_of(lambda: peer.simulate(values, par, chosen), 1)
         )
+        round_ratios.append(peer_round / kernel_round)
     steps = int(round(DURATION_S / dt))
     return {
         "point_omega0_nu": point,
@@ -484,6 +518,7 @@ def _stable_point(
             "integrator": method[0],
             "depth_of_cut": method[1],
             "dt_s": dt,
+            "stationary_delay_s": _delay(par),
             "coarse_steps": coarse,
             "error_relative_to_kick": kernel_error,
             "steps": steps,
@@ -505,8 +540,142 @@ def _stable_point(
             "tolerance_ladder": ladder,
         },
         "time_ratio_jitcdde_to_kernel": peer_seconds / kernel_seconds,
+        "time_ratio_jitcdde_to_kernel_median_of_rounds": float(np.median(round_ratios)),
         "time_ratio_jitcdde_sampled_to_kernel": sampled_seconds / kernel_seconds,
     }
+
+
+def _work_precision(peer, point=STABLE_POINT):
+    """Error against one reference and time per simulation at ``point``, for each of the
+    kernel's methods at the steps of ``WORK_PRECISION_STEPS`` and for JiTCDDE at every
+    tolerance of ``FINE_TOLERANCES`` (best of ``WORK_PRECISION_REPEATS`` calls each).
+
+    The reference is ``WORK_PRECISION_REFERENCE`` at the default step / REFINEMENT, for
+    every entry alike, so that the curves can be read against one another."""
+    fine = SolverOptions().dt / REFINEMENT
+    _, _, reference = _kernel_run(point, fine, method=WORK_PRECISION_REFERENCE)
+    _, _, finer = _kernel_run(point, fine / 2, method=WORK_PRECISION_REFERENCE)
+    ref_speed = reference.rotation_speed.values
+    ours, _, _ = _kernel_run(point, SolverOptions().dt)
+    values, par = _parameter_values(ours, point)
+    omega0 = par[kernel.P_OMEGA0]
+    kick = (par[kernel.P_KICK] - 1.0) * omega0
+    kernel_rows = []
+    for method, steps in WORK_PRECISION_STEPS.items():
+        for dt in steps:
+            sim, _, samples = _kernel_run(point, dt, method=method)
+            kernel_rows.append(
+                {
+                    "integrator": method[0],
+                    "depth_of_cut": method[1],
+                    "dt_s": dt,
+                    "error_relative_to_kick": _error(
+                        samples.rotation_speed.values, ref_speed, kick
+                    ),
+                    "seconds_per_simulation": best_of(
+                        lambda sim=sim: sim.run(*point), WORK_PRECISION_REPEATS
+                    ),
+                }
+            )
+    peer_rows = []
+    for tolerance in FINE_TOLERANCES:
+        peer_times, states, reason, _ = peer.simulate(values, par, tolerance, count=True)
+        if reason is not None or len(peer_times) != len(ref_speed):
+            peer_rows.append({"tolerance_1": tolerance, "failure": reason})
+            continue
+        peer_rows.append(
+            {
+                "tolerance_1": tolerance,
+                "error_relative_to_kick": _error(omega0 * (1.0 + states[:, 3]), ref_speed, kick),
+                "accepted_steps": peer.accepted,
+                "seconds_per_simulation": best_of(
+                    lambda tolerance=tolerance: peer.simulate(
+                        values, par, tolerance, sampled=False
+                    ),
+                    WORK_PRECISION_REPEATS,
+                ),
+            }
+        )
+    return {
+        "point_omega0_nu": point,
+        "reference": {
+            "integrator": WORK_PRECISION_REFERENCE[0],
+            "depth_of_cut": WORK_PRECISION_REFERENCE[1],
+            "dt_s": fine,
+            "error_against_half_its_step_relative_to_kick": _error(
+                finer.rotation_speed.values, ref_speed, kick
+            ),
+        },
+        "kernel": kernel_rows,
+        "jitcdde": peer_rows,
+    }
+
+
+def plot_work_precision(diagram, path=FIGURE):
+    """Time per simulation against error, the kernel's methods and JiTCDDE, to ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.4), constrained_layout=True)
+    styles = {
+        ("linear_acceleration", "surface"): ("tab:blue", "o", "-"),
+        ("linear_acceleration", "delay"): ("tab:blue", "s", "--"),
+        ("rk4", "surface"): ("tab:green", "o", "-"),
+        ("rk4", "delay"): ("tab:green", "s", "--"),
+    }
+    for (integrator, formulation), (colour, marker, line) in styles.items():
+        rows = [
+            row
+            for row in diagram["kernel"]
+            if (row["integrator"], row["depth_of_cut"]) == (integrator, formulation)
+        ]
+        ax.plot(
+            [row["error_relative_to_kick"] for row in rows],
+            [row["seconds_per_simulation"] * 1e3 for row in rows],
+            color=colour,
+            marker=marker,
+            linestyle=line,
+            label=f"drillsweep {integrator.replace('_', ' ')}, {formulation}",
+        )
+        for row in rows:
+            ax.annotate(
+                f"{row['dt_s'] * 1e3:g} ms",
+                (row["error_relative_to_kick"], row["seconds_per_simulation"] * 1e3),
+                textcoords="offset points",
+                # the two formulations of one method can coincide: their labels on
+                # opposite sides
+                xytext=(4, 3) if formulation == "surface" else (-4, -10),
+                horizontalalignment="left" if formulation == "surface" else "right",
+                fontsize=7,
+                color=colour,
+            )
+    peer = [row for row in diagram["jitcdde"] if "failure" not in row]
+    ax.plot(
+        [row["error_relative_to_kick"] for row in peer],
+        [row["seconds_per_simulation"] * 1e3 for row in peer],
+        color="tab:red",
+        marker="^",
+        label="JiTCDDE, tolerances 1e-4 .. 1e-10",
+    )
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ref = diagram["reference"]
+    ax.set_xlabel(
+        "largest error of the rotation speed / kick 0.1 Ω0 "
+        f"(reference: {ref['integrator']}, {ref['depth_of_cut']}, {ref['dt_s'] * 1e3:g} ms)"
+    )
+    ax.set_ylabel("time per 20 s simulation [ms]")
+    omega0, nu = diagram["point_omega0_nu"]
+    ax.set_title(f"Work and precision at the stable point ω0 = {omega0}, ν = {nu}", fontsize=10)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    partial = path.with_name(path.stem + ".partial" + path.suffix)
+    fig.savefig(partial, dpi=150)
+    plt.close(fig)
+    partial.replace(path)
 
 
 def _peer_motion(times, states, par, end):
@@ -650,7 +819,34 @@ def _peer_case(peer, values, par, tolerance, duration):
     return summary, (times, states)
 
 
+def _kick_widths(peer, point=STABLE_POINT):
+    """JiTCDDE's error at its finest tolerance for each of ``KICK_WIDTHS_S``, against the
+    kernel's RK4 (delay formulation) at 1/16 ms: where the width, not the tolerance, sets it."""
+    fine = SolverOptions().dt / REFINEMENT
+    sim, _, reference = _kernel_run(point, fine, method=("rk4", "delay"))
+    values, par = _parameter_values(sim, point)
+    omega0 = par[kernel.P_OMEGA0]
+    kick = (par[kernel.P_KICK] - 1.0) * omega0
+    rows = []
+    for width in KICK_WIDTHS_S:
+        _, states, reason, _ = peer.simulate(
+            values, par, FINE_TOLERANCES[-1], kick_width=width, count=True
+        )
+        error = _error(omega0 * (1.0 + states[:, 3]), reference.rotation_speed.values, kick)
+        rows.append(
+            {
+                "kick_width_s": width,
+                "tolerance_1": FINE_TOLERANCES[-1],
+                "failure": reason,
+                "error_relative_to_kick": error,
+                "accepted_steps": peer.accepted,
+            }
+        )
+    return rows
+
+
 def run() -> dict:
+    cpu_before = cpu_times()
     peer = Peer()
     stable = _stable_point(peer)
     oscillating = _stable_point(peer, OSCILLATING_POINT)
@@ -665,19 +861,28 @@ def run() -> dict:
             "time_ratio_jitcdde_to_kernel": case["time_ratio_jitcdde_to_kernel"],
         }
     # the kernel's RK4 at a step the smooth motion allows, each against the same method
-    # at dt/16, and JiTCDDE at that error (its ladder continued to finer tolerances)
+    # at 1/16 ms, and JiTCDDE at that error (its ladder continued to finer tolerances)
     higher = {}
-    for integrator, formulation, dt in HIGHER_ORDER:
+    for integrator, formulation, dt, point in HIGHER_ORDER:
         case = _stable_point(
-            peer, method=(integrator, formulation), dt=dt, tolerances=FINE_TOLERANCES
+            peer, point, method=(integrator, formulation), dt=dt, tolerances=FINE_TOLERANCES
         )
-        higher[f"{integrator}/{formulation}"] = {
+        delay_steps = case["kernel"]["stationary_delay_s"] / dt
+        higher[f"{integrator}/{formulation} at {point[0]:g}, {point[1]:g}"] = {
+            "point_omega0_nu": point,
+            "stationary_delay_over_dt": delay_steps,
             "kernel": case["kernel"],
             "reference_dt_s": case["reference_dt_s"],
             "jitcdde": {key: case["jitcdde"][key] for key in COARSE_PEER_KEYS},
             "jitcdde_tolerance_ladder": case["jitcdde"]["tolerance_ladder"],
             "time_ratio_jitcdde_to_kernel": case["time_ratio_jitcdde_to_kernel"],
+            "time_ratio_jitcdde_to_kernel_median_of_rounds": case[
+                "time_ratio_jitcdde_to_kernel_median_of_rounds"
+            ],
         }
+    delay_cases = [case for name, case in higher.items() if name.startswith("rk4/delay")]
+    worst_delay = min(delay_cases, key=lambda case: case["time_ratio_jitcdde_to_kernel"])
+    diagram = _work_precision(peer)
     stick = _stick_slip_point(peer, stable["jitcdde"]["tolerance_1"])
     return {
         "peer": "jitcdde",
@@ -688,6 +893,13 @@ def run() -> dict:
         "oscillating": oscillating,
         "stable_coarse_steps": coarse,
         "stable_higher_order": higher,
+        "stable_higher_order_delay_worst_ratio": worst_delay["time_ratio_jitcdde_to_kernel"],
+        "stable_higher_order_delay_all_meet_kernel_error": all(
+            case["jitcdde"]["meets_kernel_error"] for case in delay_cases
+        ),
+        "kick_width_check": _kick_widths(peer),
+        "cpu_steal_share": steal_share(cpu_before, cpu_times()),
+        "work_precision": diagram,
         "stick_slip": stick,
     }
 
@@ -786,6 +998,40 @@ def main() -> None:
             f"{case['time_ratio_jitcdde_to_kernel']:.1f}x (meets the kernel's error: "
             f"{theirs['meets_kernel_error']})"
         )
+    print(
+        "RK4, delay formulation, at 5 ms: worst ratio over the alignments "
+        f"{results['stable_higher_order_delay_worst_ratio']:.1f}x (JiTCDDE meets the kernel's "
+        f"error at all: {results['stable_higher_order_delay_all_meet_kernel_error']})"
+    )
+    for row in results["kick_width_check"]:
+        print(
+            f"JiTCDDE's kick over {row['kick_width_s']:.0e} s at tolerance "
+            f"{row['tolerance_1']:.0e}: error {row['error_relative_to_kick']:.2e} of the kick"
+        )
+    if results["cpu_steal_share"] is not None:
+        print(f"CPU steal by the host during the run: {results['cpu_steal_share']:.1%}")
+    diagram = results["work_precision"]
+    print(
+        "work-precision at the stable point (errors against "
+        f"{diagram['reference']['integrator']}/{diagram['reference']['depth_of_cut']} at "
+        f"{diagram['reference']['dt_s'] * 1e3:g} ms, itself within "
+        f"{diagram['reference']['error_against_half_its_step_relative_to_kick']:.1e} of "
+        "half its step):"
+    )
+    for row in diagram["kernel"]:
+        print(
+            f"  drillsweep {row['integrator']:>19s}/{row['depth_of_cut']:7s} "
+            f"{row['dt_s'] * 1e3:5.2f} ms: error {row['error_relative_to_kick']:.2e}, "
+            f"{row['seconds_per_simulation'] * 1e3:6.2f} ms"
+        )
+    for row in diagram["jitcdde"]:
+        if "failure" in row:
+            print(f"  jitcdde tolerance {row['tolerance_1']:.0e}: {row['failure']}")
+            continue
+        print(
+            f"  jitcdde tolerance {row['tolerance_1']:.0e}: error "
+            f"{row['error_relative_to_kick']:.2e}, {row['seconds_per_simulation'] * 1e3:6.2f} ms"
+        )
     k = stick["kernel"]
     print(f"stick-slip point {stick['point_omega0_nu']}, {stick['duration_s']:.0f} s:")
     print(
@@ -810,6 +1056,8 @@ def main() -> None:
     )
     if len(sys.argv) > 1:
         write_section(sys.argv[1], "peer", results)
+        plot_work_precision(diagram)
+        print(f"figure: {FIGURE.relative_to(ROOT)}")
 
 
 if __name__ == "__main__":

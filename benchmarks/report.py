@@ -8,6 +8,24 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
+def cpu_times():
+    """Aggregate CPU times from /proc/stat (user .. steal), or None where there are none."""
+    try:
+        fields = Path("/proc/stat").read_text().split("\n", 1)[0].split()
+    except OSError:
+        return None
+    return [float(x) for x in fields[1:9]]
+
+
+def steal_share(before, after) -> float | None:
+    """The share of CPU time the host took for other guests ("steal") between two
+    ``cpu_times`` readings, or None where there are none."""
+    if before is None or after is None:
+        return None
+    spent = [b - a for a, b in zip(before, after, strict=True)]
+    return spent[7] / sum(spent) if sum(spent) > 0 else None
+
+
 def best_of(function, repeats: int) -> float:
     """Shortest wall time of ``repeats`` calls of ``function`` [s]: the least disturbed run."""
     best = math.inf

@@ -4,6 +4,7 @@ import math
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import matplotlib
 import numpy as np
@@ -23,6 +24,8 @@ matplotlib.use("Agg")
 # the driller's plane on a coarse grid: 0.8 kN by 20 rpm cells
 COARSE_WOB_RPM = ("grid=wob_rpm", "grid.n_weight_on_bit=16", "grid.n_rotary_speed=15")
 DEFAULT_GRID = {"omega0": (0.5, 0.25), "nu": (0.05, 0.05)}  # conf/grid/default.yaml
+
+PAPER = Path(__file__).resolve().parent.parent / "results" / "paper"
 
 
 def _nearest(values, x):
@@ -145,10 +148,10 @@ def test_no_two_jobs_of_a_multirun_write_one_map(tmp_path):
 
 def test_open_maps_stacks_the_two_models_along_model():
     # the improved law's own options are not settings of the original law: not dims
-    stacked = open_maps("results/paper/fig5_[oi]*[ld].nc")
+    stacked = open_maps(str(PAPER / "fig5_[oi]*[ld].nc"))
     assert stacked.label.dims == ("model", "nu", "omega0")
     for model in ("original", "improved"):
-        with xr.open_dataset(f"results/paper/fig5_{model}.nc") as alone:
+        with xr.open_dataset(PAPER / f"fig5_{model}.nc") as alone:
             np.testing.assert_array_equal(stacked.label.sel(model=model).values, alone.label)
 
 

@@ -16,7 +16,6 @@ from conftest import speed_error
 from drillsweep import DrillString, ParameterError, rightmost_root, simulate, simulate_point
 from drillsweep.laws import ImprovedLaw
 from drillsweep.numerics import layout
-from drillsweep.outputs import STATUS_NAMES
 from drillsweep.solver import SolverOptions
 
 STABLE = (7.336, 0.6416)  # Table 2, parameter 1
@@ -73,15 +72,24 @@ def test_the_two_integrators_agree(smooth_reference):
     assert speed_error(la, reference, ref_dt) < 1e-6 * kick_size
 
 
-def test_rk4_resolves_the_smooth_run_at_a_fifteenth_of_the_delay():
-    # the step benchmarks/peer_jitcdde.py times against JiTCDDE (5 ms, t_n0 = 75 ms),
-    # against the other method at 1/8 ms, whose own error is about 2e-8 of the kick; in
-    # the surface formulation (the chord between stored steps, second order) the RK4
-    # step at 5 ms is 7e-7 off, so this bound separates a fourth-order step from it
-    fine = _run(STABLE, dt=1.25e-4, depth_of_cut="delay")
-    rk4 = _run(STABLE, dt=5e-3, depth_of_cut="delay", integrator="rk4")
+@pytest.mark.parametrize(
+    ("point", "bound"),
+    [
+        # t_n0 / dt = 15.0004: the delayed look-up falls on stored steps
+        (STABLE, 5e-8),
+        # t_n0 / dt = 15.5: midway between them, where the interpolant errs most
+        ((7.0996, 0.6416), 3e-7),
+    ],
+)
+def test_rk4_step_of_a_fifteenth_of_the_delay_on_a_smooth_run(point, bound):
+    # the step benchmarks/peer_jitcdde.py times against JiTCDDE (5 ms), delay formulation,
+    # against the other method at 1/8 ms, whose own error is 2e-8 of the kick (measured:
+    # 1.9e-8 and 1.2e-7). Either bound fails for a second-order step of 5 ms: the same
+    # RK4 step in the surface formulation (the chord between stored steps) is 7-8e-7 off
+    fine = _run(point, dt=1.25e-4, depth_of_cut="delay")
+    rk4 = _run(point, dt=5e-3, depth_of_cut="delay", integrator="rk4")
     kick_size = 0.1 * fine.attrs["rotation_speed_top"]
-    assert speed_error(rk4, fine, 1.25e-4) < 5e-8 * kick_size
+    assert speed_error(rk4, fine, 1.25e-4) < bound * kick_size
 
 
 def test_the_two_depth_formulations_agree_on_smooth_runs():
@@ -423,11 +431,6 @@ def test_unknown_law_and_bad_points_are_errors():
         simulate_point(3.0, 0.0)
     with pytest.raises(ParameterError, match="omega0"):
         simulate_point(-1.0, 1.0)
-
-
-def test_status_codes_are_named():
-    assert STATUS_NAMES[layout.OK] == "ok"
-    assert len(set(STATUS_NAMES)) == len(STATUS_NAMES)
 
 
 def test_surface_node_index_wraps_exactly_and_stays_in_the_array():

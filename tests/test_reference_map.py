@@ -15,12 +15,14 @@ import csv
 from pathlib import Path
 
 import pytest
+import xarray as xr
 
 from drillsweep.laws import make_law
 from drillsweep.outputs import LABEL_NAMES
 from drillsweep.solver import Simulator
 
 REFERENCE = Path(__file__).resolve().parent / "data" / "reference_labels.csv"
+PAPER = Path(__file__).resolve().parent.parent / "results" / "paper"
 
 
 def _cells():
@@ -36,17 +38,34 @@ CELLS = _cells()
 MODELS = ("original", "improved")
 
 
-def test_reference_covers_the_outcomes_the_numerics_determine():
+def test_reference_covers_the_outcomes_and_agrees_with_the_committed_maps():
     # original: stationary, oscillating, bit-bounce, stick-slip with bounce (none of the
     # map's 13 cells of stick-slip alone keeps its label at dt/2); improved (outside its
-    # chaotic band ω0 < 2): stationary and oscillating
+    # chaotic band ω0 < 2): stationary and oscillating. A guard on the data: a reference
+    # pruned to the easy cells would let every speed-up through
     labels = {model: {label for m, *_, label in CELLS if m == model} for model in MODELS}
     assert labels == {"original": {0, 1, 3, 4}, "improved": {0, 1}}
     assert len(CELLS) == 132
+    # the reference and the committed Fig. 5 maps (make paper, with the label check) were
+    # drawn by separate runs: each reference cell is a cell of its map, with its label
+    differing = []
+    for model in MODELS:
+        with xr.open_dataset(PAPER / f"fig5_{model}.nc") as ds:
+            for m, omega0, nu, expected in CELLS:
+                if m != model:
+                    continue
+                cell = ds.sel(omega0=omega0, nu=nu, method="nearest")
+                assert float(cell.omega0) == pytest.approx(omega0, abs=1e-12)
+                assert float(cell.nu) == pytest.approx(nu, abs=1e-12)
+                if int(cell.label) != expected:
+                    differing.append((model, omega0, nu, expected, int(cell.label)))
+    assert differing == []
 
 
 @pytest.mark.parametrize("model", MODELS)
 def test_labels_of_the_reference_map_are_unchanged(model):
+    """A regression test: the kernel of the day against the labels the reference run
+    gave (drawn again whenever the physics changed; the file's header says when)."""
     simulator = Simulator(law=make_law(model))
     changed = []
     for m, omega0, nu, expected in CELLS:
