@@ -402,6 +402,12 @@ def _delay(par):
     return 2.0 * math.pi / (par[kernel.P_BLADES] * par[kernel.P_OMEGA0])
 
 
+def _speed_and_kick(par):
+    """Ω0 and the size of the kick, (kick − 1) Ω0 [rad/s], from a point's kernel parameters."""
+    omega0 = par[kernel.P_OMEGA0]
+    return omega0, (par[kernel.P_KICK] - 1.0) * omega0
+
+
 def _first_time(times, condition):
     """First sample time where ``condition`` holds, or None."""
     return round(float(times[np.argmax(condition)]), 6) if np.any(condition) else None
@@ -450,8 +456,7 @@ def _stable_point(
     if not np.allclose(samples.time.values, times, atol=1e-9):
         raise RuntimeError("reference and kernel samples are not at the same times")
     values, par = _parameter_values(ours, point)
-    omega0 = par[kernel.P_OMEGA0]
-    kick = (par[kernel.P_KICK] - 1.0) * omega0
+    omega0, kick = _speed_and_kick(par)
     kernel_error = _error(samples.rotation_speed.values, ref_speed, kick)
 
     # the loosest tolerance of the ladder whose error is no larger than the kernel's
@@ -558,8 +563,7 @@ def _work_precision(peer, point=STABLE_POINT):
     ref_speed = reference.rotation_speed.values
     ours, _, _ = _kernel_run(point, SolverOptions().dt)
     values, par = _parameter_values(ours, point)
-    omega0 = par[kernel.P_OMEGA0]
-    kick = (par[kernel.P_KICK] - 1.0) * omega0
+    omega0, kick = _speed_and_kick(par)
     kernel_rows = []
     for method, steps in WORK_PRECISION_STEPS.items():
         for dt in steps:
@@ -825,8 +829,7 @@ def _kick_widths(peer, point=STABLE_POINT):
     fine = SolverOptions().dt / REFINEMENT
     sim, _, reference = _kernel_run(point, fine, method=("rk4", "delay"))
     values, par = _parameter_values(sim, point)
-    omega0 = par[kernel.P_OMEGA0]
-    kick = (par[kernel.P_KICK] - 1.0) * omega0
+    omega0, kick = _speed_and_kick(par)
     rows = []
     for width in KICK_WIDTHS_S:
         _, states, reason, _ = peer.simulate(
