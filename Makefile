@@ -16,7 +16,7 @@ help: ## list the targets
 install: $(STAMP) ## create .venv with drillsweep and its dev tools (only when missing or stale)
 
 $(STAMP): pyproject.toml
-	@$(PYTHON) -c 'import sys; sys.exit(sys.version_info < (3, 10))' || \
+	@test -x $(PY) || $(PYTHON) -c 'import sys; sys.exit(sys.version_info < (3, 10))' || \
 	  { echo "drillsweep needs Python >= 3.10 as $(PYTHON) (make PYTHON=/path/to/python3.x ...)"; exit 1; }
 	@test -x $(PY) || $(PYTHON) -c 'import ensurepip' 2>/dev/null || \
 	  { echo "$(PYTHON) cannot create a virtual environment (no ensurepip): install your"; \

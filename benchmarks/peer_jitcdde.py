@@ -25,17 +25,18 @@ What is measured, in one run:
   5 ms, which that smooth run allows (``HIGHER_ORDER``, in both depth-of-cut
   formulations), each against the same method at 1/16 ms, and JiTCDDE along a ladder
   continued to finer tolerances (``stable_higher_order``); in the delay formulation also
-  at three stable points beside it, since there the error depends on how the delay
-  falls against the stored steps (``ALIGNED_POINTS``; the worst case's ratio is
-  ``stable_higher_order_delay_worst_ratio``). The maps do not use it: at a stick, a
-  rest or a loss of contact the step is not resolved at 5 ms, and at ω0 = 12 the
-  delay, 45.9 ms, is less than the 10 steps of 5 ms the sweep asks for.
+  at three stable points beside it (``NEIGHBOUR_POINTS``), where the stationary delay
+  falls 0.25, 0.5 and 0.75 of a step past a whole number of steps (at the stable point
+  it is 15.0004 steps), since the step's error was found to vary from point to point;
+  the worst case's ratio, where JiTCDDE reaches the kernel's error at every point, is
+  ``stable_higher_order_delay_worst_ratio``. The maps do not use this step: at a stick,
+  a rest or a loss of contact it is not resolved at 5 ms, and at ω0 = 12 the delay,
+  45.9 ms, is less than the 10 steps of 5 ms the sweep asks for.
 * A work-precision diagram of the stable point (``work_precision``, drawn to
-  ``results/peer_work_precision.png`` when the results are written): each of the
-  kernel's methods at a few steps and JiTCDDE at every tolerance of the fine ladder, all
-  against one reference (RK4, delay formulation, dt/16), each timed best of
-  ``WORK_PRECISION_REPEATS`` calls (not interleaved: it shows the shape of the curves;
-  the ratios above are the measured ones).
+  ``peer_work_precision.png`` beside the results file when the results are written):
+  each of the kernel's methods at a few steps and JiTCDDE at every tolerance of the fine
+  ladder, all against one reference (RK4, delay formulation, 1/16 ms), every entry timed
+  once in each of ``ROUNDS`` rounds (best of them).
 * At a stick-slip point JiTCDDE runs with the same settings under a wall-clock budget,
   and the benchmark reports how far it gets and what motion it shows, next to our
   kernel's label and speeds; when the two solutions part, and when each parts from
@@ -78,11 +79,12 @@ import tempfile
 import time
 import warnings
 from contextlib import contextmanager
+from pathlib import Path
 
 import numpy as np
 import symengine
 from jitcdde import UnsuccessfulIntegration, jitcdde, t, y
-from report import ROOT, best_of, cpu_times, steal_share, write_section
+from report import best_of, cpu_times, steal_share, write_section
 
 from drillsweep.laws import original
 from drillsweep.numerics import layout as kernel
@@ -107,16 +109,13 @@ COARSE_STEPS = (4, 8)  # the kernel's coarse steps at the stable point, in dt
 DEFAULT_METHOD = (SolverOptions.integrator, SolverOptions.depth_of_cut)  # the maps' method
 # the kernel's RK4 step where the motion is smooth throughout: (integrator, formulation,
 # dt [s], (ω0, ν)); 5 ms resolves the stable point's delay t_n0 = 75.0 ms by 15.0 steps.
-# In the delay formulation the error depends on where the delayed look-up falls between
-# two stored steps (the cubic Hermite interpolant is exact at the steps): at the stable
-# point t_n0 / dt = 15.0004, and at the three stable points beside it (same ν) 15.25,
-# 15.5 and 15.75, which give the look-up every alignment
+# Beside it (same ν) the delay is 15.25, 15.5 and 15.75 steps of 5 ms
 HIGHER_ORDER_DT = 5e-3
-ALIGNED_POINTS = ((7.2158, 0.6416), (7.0996, 0.6416), (6.9867, 0.6416))
+NEIGHBOUR_POINTS = ((7.2158, 0.6416), (7.0996, 0.6416), (6.9867, 0.6416))
 HIGHER_ORDER = (
     ("rk4", "surface", HIGHER_ORDER_DT, STABLE_POINT),
     ("rk4", "delay", HIGHER_ORDER_DT, STABLE_POINT),
-    *(("rk4", "delay", HIGHER_ORDER_DT, point) for point in ALIGNED_POINTS),
+    *(("rk4", "delay", HIGHER_ORDER_DT, point) for point in NEIGHBOUR_POINTS),
 )
 KICK_WIDTHS_S = (1e-6, 1e-7, 1e-8)  # the peer's kick widths compared at its finest tolerance
 COARSE_PEER_KEYS = ("tolerance_1", "meets_kernel_error", "error_relative_to_kick",
@@ -133,8 +132,7 @@ WORK_PRECISION_STEPS = {
     ("rk4", "delay"): (1e-3, 2.5e-3, 5e-3),
 }
 WORK_PRECISION_REFERENCE = ("rk4", "delay")  # at the default step / REFINEMENT
-WORK_PRECISION_REPEATS = 7
-FIGURE = ROOT / "results" / "peer_work_precision.png"
+FIGURE_NAME = "peer_work_precision.png"  # written beside the results file
 STICK_BUDGET_S = 25.0  # wall-clock budget of each peer run at the stick-slip point
 # |x| above this many smoothing widths: tanh(|x|/ε) rounds to exactly 1 in double precision
 SATURATED_WIDTHS = 19.1
@@ -546,6 +544,7 @@ def _stable_point(
         },
         "time_ratio_jitcdde_to_kernel": peer_seconds / kernel_seconds,
         "time_ratio_jitcdde_to_kernel_median_of_rounds": float(np.median(round_ratios)),
+        "time_ratio_jitcdde_to_kernel_of_each_round": round_ratios,
         "time_ratio_jitcdde_sampled_to_kernel": sampled_seconds / kernel_seconds,
     }
 
@@ -553,55 +552,66 @@ def _stable_point(
 def _work_precision(peer, point=STABLE_POINT):
     """Error against one reference and time per simulation at ``point``, for each of the
     kernel's methods at the steps of ``WORK_PRECISION_STEPS`` and for JiTCDDE at every
-    tolerance of ``FINE_TOLERANCES`` (best of ``WORK_PRECISION_REPEATS`` calls each).
+    tolerance of ``FINE_TOLERANCES``.
 
     The reference is ``WORK_PRECISION_REFERENCE`` at the default step / REFINEMENT, for
-    every entry alike, so that the curves can be read against one another."""
+    every entry alike, so that the curves can be read against one another. Every entry
+    is timed once in each of ``ROUNDS`` rounds (best of them), as the ratios are, so
+    that the host's drift moves every entry alike."""
     fine = SolverOptions().dt / REFINEMENT
     _, _, reference = _kernel_run(point, fine, method=WORK_PRECISION_REFERENCE)
     _, _, finer = _kernel_run(point, fine / 2, method=WORK_PRECISION_REFERENCE)
-    ref_speed = reference.rotation_speed.values
+    times, ref_speed = reference.time.values, reference.rotation_speed.values
     ours, _, _ = _kernel_run(point, SolverOptions().dt)
     values, par = _parameter_values(ours, point)
     omega0, kick = _speed_and_kick(par)
-    kernel_rows = []
+    rows, runs = [], []
     for method, steps in WORK_PRECISION_STEPS.items():
         for dt in steps:
             sim, _, samples = _kernel_run(point, dt, method=method)
-            kernel_rows.append(
+            if not np.allclose(samples.time.values, times, atol=1e-9):
+                raise RuntimeError(f"{method} at dt {dt}: samples not at the reference's times")
+            rows.append(
                 {
+                    "solver": "drillsweep",
                     "integrator": method[0],
                     "depth_of_cut": method[1],
                     "dt_s": dt,
                     "error_relative_to_kick": _error(
                         samples.rotation_speed.values, ref_speed, kick
                     ),
-                    "seconds_per_simulation": best_of(
-                        lambda sim=sim: sim.run(*point), WORK_PRECISION_REPEATS
-                    ),
                 }
             )
-    peer_rows = []
+            runs.append(lambda sim=sim: sim.run(*point))
     for tolerance in FINE_TOLERANCES:
         peer_times, states, reason, _ = peer.simulate(values, par, tolerance, count=True)
-        if reason is not None or len(peer_times) != len(ref_speed):
-            peer_rows.append({"tolerance_1": tolerance, "failure": reason})
+        if reason is not None or len(peer_times) != len(times):
+            rows.append({"solver": "jitcdde", "tolerance_1": tolerance, "failure": reason})
+            runs.append(None)
             continue
-        peer_rows.append(
+        rows.append(
             {
+                "solver": "jitcdde",
                 "tolerance_1": tolerance,
                 "error_relative_to_kick": _error(omega0 * (1.0 + states[:, 3]), ref_speed, kick),
                 "accepted_steps": peer.accepted,
-                "seconds_per_simulation": best_of(
-                    lambda tolerance=tolerance: peer.simulate(
-                        values, par, tolerance, sampled=False
-                    ),
-                    WORK_PRECISION_REPEATS,
-                ),
+                "rejected_steps": peer.rejected,
             }
         )
+        runs.append(
+            lambda tolerance=tolerance: peer.simulate(values, par, tolerance, sampled=False)
+        )
+    best = [math.inf] * len(rows)
+    for _ in range(ROUNDS):
+        for k, function in enumerate(runs):
+            if function is not None:
+                best[k] = min(best[k], best_of(function, 1))
+    for row, seconds in zip(rows, best, strict=True):
+        if math.isfinite(seconds):
+            row["seconds_per_simulation"] = seconds
     return {
         "point_omega0_nu": point,
+        "rounds": ROUNDS,
         "reference": {
             "integrator": WORK_PRECISION_REFERENCE[0],
             "depth_of_cut": WORK_PRECISION_REFERENCE[1],
@@ -610,12 +620,12 @@ def _work_precision(peer, point=STABLE_POINT):
                 finer.rotation_speed.values, ref_speed, kick
             ),
         },
-        "kernel": kernel_rows,
-        "jitcdde": peer_rows,
+        "kernel": [row for row in rows if row["solver"] == "drillsweep"],
+        "jitcdde": [row for row in rows if row["solver"] == "jitcdde"],
     }
 
 
-def plot_work_precision(diagram, path=FIGURE):
+def plot_work_precision(diagram, path):
     """Time per simulation against error, the kernel's methods and JiTCDDE, to ``path``."""
     import matplotlib
 
@@ -661,7 +671,9 @@ def plot_work_precision(diagram, path=FIGURE):
         [row["seconds_per_simulation"] * 1e3 for row in peer],
         color="tab:red",
         marker="^",
-        label="JiTCDDE, tolerances 1e-4 .. 1e-10",
+        label=(
+            f"JiTCDDE, tolerances {peer[0]['tolerance_1']:.0e} .. {peer[-1]['tolerance_1']:.0e}"
+        ),
     )
     ax.set_xscale("log")
     ax.set_yscale("log")
@@ -832,10 +844,12 @@ def _kick_widths(peer, point=STABLE_POINT):
     omega0, kick = _speed_and_kick(par)
     rows = []
     for width in KICK_WIDTHS_S:
-        _, states, reason, _ = peer.simulate(
+        peer_times, states, reason, _ = peer.simulate(
             values, par, FINE_TOLERANCES[-1], kick_width=width, count=True
         )
-        error = _error(omega0 * (1.0 + states[:, 3]), reference.rotation_speed.values, kick)
+        error = None
+        if reason is None and len(peer_times) == len(reference.time):
+            error = _error(omega0 * (1.0 + states[:, 3]), reference.rotation_speed.values, kick)
         rows.append(
             {
                 "kick_width_s": width,
@@ -884,7 +898,11 @@ def run() -> dict:
             ],
         }
     delay_cases = [case for name, case in higher.items() if name.startswith("rk4/delay")]
-    worst_delay = min(delay_cases, key=lambda case: case["time_ratio_jitcdde_to_kernel"])
+    all_meet = all(case["jitcdde"]["meets_kernel_error"] for case in delay_cases)
+    # a ratio at equal accuracy only where JiTCDDE reached the kernel's error everywhere
+    worst_delay = (
+        min(case["time_ratio_jitcdde_to_kernel"] for case in delay_cases) if all_meet else None
+    )
     diagram = _work_precision(peer)
     stick = _stick_slip_point(peer, stable["jitcdde"]["tolerance_1"])
     return {
@@ -896,10 +914,8 @@ def run() -> dict:
         "oscillating": oscillating,
         "stable_coarse_steps": coarse,
         "stable_higher_order": higher,
-        "stable_higher_order_delay_worst_ratio": worst_delay["time_ratio_jitcdde_to_kernel"],
-        "stable_higher_order_delay_all_meet_kernel_error": all(
-            case["jitcdde"]["meets_kernel_error"] for case in delay_cases
-        ),
+        "stable_higher_order_delay_worst_ratio": worst_delay,
+        "stable_higher_order_delay_all_meet_kernel_error": all_meet,
         "kick_width_check": _kick_widths(peer),
         "cpu_steal_share": steal_share(cpu_before, cpu_times()),
         "work_precision": diagram,
@@ -1001,15 +1017,17 @@ def main() -> None:
             f"{case['time_ratio_jitcdde_to_kernel']:.1f}x (meets the kernel's error: "
             f"{theirs['meets_kernel_error']})"
         )
+    worst = results["stable_higher_order_delay_worst_ratio"]
     print(
-        "RK4, delay formulation, at 5 ms: worst ratio over the alignments "
-        f"{results['stable_higher_order_delay_worst_ratio']:.1f}x (JiTCDDE meets the kernel's "
-        f"error at all: {results['stable_higher_order_delay_all_meet_kernel_error']})"
+        "RK4, delay formulation, at 5 ms: worst ratio over the stable points "
+        + ("n/a (JiTCDDE missed the kernel's error)" if worst is None else f"{worst:.1f}x")
     )
     for row in results["kick_width_check"]:
+        error = row["error_relative_to_kick"]
         print(
             f"JiTCDDE's kick over {row['kick_width_s']:.0e} s at tolerance "
-            f"{row['tolerance_1']:.0e}: error {row['error_relative_to_kick']:.2e} of the kick"
+            f"{row['tolerance_1']:.0e}: "
+            + (f"failed ({row['failure']})" if error is None else f"error {error:.2e} of the kick")
         )
     if results["cpu_steal_share"] is not None:
         print(f"CPU steal by the host during the run: {results['cpu_steal_share']:.1%}")
@@ -1059,8 +1077,9 @@ def main() -> None:
     )
     if len(sys.argv) > 1:
         write_section(sys.argv[1], "peer", results)
-        plot_work_precision(diagram)
-        print(f"figure: {FIGURE.relative_to(ROOT)}")
+        figure = Path(sys.argv[1]).with_name(FIGURE_NAME)
+        plot_work_precision(diagram, figure)
+        print(f"figure: {figure}")
 
 
 if __name__ == "__main__":

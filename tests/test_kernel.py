@@ -75,17 +75,16 @@ def test_the_two_integrators_agree(smooth_reference):
 @pytest.mark.parametrize(
     ("point", "bound"),
     [
-        # t_n0 / dt = 15.0004: the delayed look-up falls on stored steps
-        (STABLE, 5e-8),
-        # t_n0 / dt = 15.5: midway between them, where the interpolant errs most
-        ((7.0996, 0.6416), 3e-7),
+        (STABLE, 5e-8),  # t_n0 / dt = 15.0004
+        ((7.0996, 0.6416), 3e-7),  # t_n0 / dt = 15.5, a stable point beside it
     ],
 )
 def test_rk4_step_of_a_fifteenth_of_the_delay_on_a_smooth_run(point, bound):
     # the step benchmarks/peer_jitcdde.py times against JiTCDDE (5 ms), delay formulation,
-    # against the other method at 1/8 ms, whose own error is 2e-8 of the kick (measured:
-    # 1.9e-8 and 1.2e-7). Either bound fails for a second-order step of 5 ms: the same
-    # RK4 step in the surface formulation (the chord between stored steps) is 7-8e-7 off
+    # against the other method at 1/8 ms, whose own error is 2e-8 of the kick. Measured
+    # over these 4 s: 1.9e-8 and 1.2e-7; the same RK4 step in the surface formulation,
+    # second order (the chord between stored steps), is 7.1e-7 and 8.0e-7 off, and fails
+    # both bounds
     fine = _run(point, dt=1.25e-4, depth_of_cut="delay")
     rk4 = _run(point, dt=5e-3, depth_of_cut="delay", integrator="rk4")
     kick_size = 0.1 * fine.attrs["rotation_speed_top"]

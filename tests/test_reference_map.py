@@ -46,8 +46,9 @@ def test_reference_covers_the_outcomes_and_agrees_with_the_committed_maps():
     labels = {model: {label for m, *_, label in CELLS if m == model} for model in MODELS}
     assert labels == {"original": {0, 1, 3, 4}, "improved": {0, 1}}
     assert len(CELLS) == 132
-    # the reference and the committed Fig. 5 maps (make paper, with the label check) were
-    # drawn by separate runs: each reference cell is a cell of its map, with its label
+    # a sync check: the reference was drawn from the committed Fig. 5 maps
+    # (tests/data/draw_reference_cells.py); after a `make paper` that moves one of its
+    # labels, the reference must be drawn again before it can stand for those maps
     differing = []
     for model in MODELS:
         with xr.open_dataset(PAPER / f"fig5_{model}.nc") as ds:
