@@ -57,7 +57,7 @@ $(BENCH_STAMP): $(STAMP)
 	$(PY) -m pip install --quiet --quiet -e '.[dev,bench]'
 	touch $(BENCH_STAMP)
 
-bench: $(BENCH_STAMP) ## run the benchmarks (about 15 min), write results/bench.json
+bench: $(BENCH_STAMP) ## run the benchmarks (about 15 min), write results/bench.json and results/peer_work_precision.png
 	$(PY) benchmarks/kernel_floor.py results/bench.json --fresh
 	$(PY) benchmarks/compile_time.py results/bench.json
 	$(PY) benchmarks/peer_jitcdde.py results/bench.json
