@@ -400,6 +400,23 @@ def _delay(par):
     return 2.0 * math.pi / (par[kernel.P_BLADES] * par[kernel.P_OMEGA0])
 
 
+def _peer_rung(peer, values, par, tolerance, reference_speed, kick_width=KICK_WIDTH_S):
+    """JiTCDDE at one tolerance against the reference's rotation speed (samples every
+    SAMPLE_S): its error relative to the kick and its steps, or the reason it failed."""
+    omega0, kick = _speed_and_kick(par)
+    peer_times, states, reason, _ = peer.simulate(
+        values, par, tolerance, kick_width=kick_width, count=True
+    )
+    if reason is not None or len(peer_times) != len(reference_speed):
+        return {"tolerance_1": tolerance, "failure": reason or "stopped before the end"}
+    return {
+        "tolerance_1": tolerance,
+        "error_relative_to_kick": _error(omega0 * (1.0 + states[:, 3]), reference_speed, kick),
+        "accepted_steps": peer.accepted,
+        "rejected_steps": peer.rejected,
+    }
+
+
 def _speed_and_kick(par):
     """Ω0 and the size of the kick, (kick − 1) Ω0 [rad/s], from a point's kernel parameters."""
     omega0 = par[kernel.P_OMEGA0]
@@ -461,20 +478,9 @@ def _stable_point(
     ladder = []
     chosen = None
     for tolerance in tolerances:
-        peer_times, states, reason, _ = peer.simulate(values, par, tolerance, count=True)
-        if reason is not None or len(peer_times) != len(times):
-            ladder.append({"tolerance_1": tolerance, "failure": reason})
-            continue
-        error = _error(omega0 * (1.0 + states[:, 3]), ref_speed, kick)
-        ladder.append(
-            {
-                "tolerance_1": tolerance,
-                "error_relative_to_kick": error,
-                "accepted_steps": peer.accepted,
-                "rejected_steps": peer.rejected,
-            }
-        )
-        if error <= kernel_error:
+        rung = _peer_rung(peer, values, par, tolerance, ref_speed)
+        ladder.append(rung)
+        if rung.get("error_relative_to_kick", math.inf) <= kernel_error:
             chosen = tolerance
             break
     meets = chosen is not None
@@ -584,22 +590,12 @@ def _work_precision(peer, point=STABLE_POINT):
             )
             runs.append(lambda sim=sim: sim.run(*point))
     for tolerance in FINE_TOLERANCES:
-        peer_times, states, reason, _ = peer.simulate(values, par, tolerance, count=True)
-        if reason is not None or len(peer_times) != len(times):
-            rows.append({"solver": "jitcdde", "tolerance_1": tolerance, "failure": reason})
-            runs.append(None)
-            continue
-        rows.append(
-            {
-                "solver": "jitcdde",
-                "tolerance_1": tolerance,
-                "error_relative_to_kick": _error(omega0 * (1.0 + states[:, 3]), ref_speed, kick),
-                "accepted_steps": peer.accepted,
-                "rejected_steps": peer.rejected,
-            }
-        )
+        rung = _peer_rung(peer, values, par, tolerance, ref_speed)
+        rows.append({"solver": "jitcdde", **rung})
         runs.append(
-            lambda tolerance=tolerance: peer.simulate(values, par, tolerance, sampled=False)
+            None
+            if "failure" in rung
+            else lambda tolerance=tolerance: peer.simulate(values, par, tolerance, sampled=False)
         )
     best = [math.inf] * len(rows)
     for _ in range(ROUNDS):
@@ -841,25 +837,11 @@ def _kick_widths(peer, point=STABLE_POINT):
     fine = SolverOptions().dt / REFINEMENT
     sim, _, reference = _kernel_run(point, fine, method=("rk4", "delay"))
     values, par = _parameter_values(sim, point)
-    omega0, kick = _speed_and_kick(par)
-    rows = []
-    for width in KICK_WIDTHS_S:
-        peer_times, states, reason, _ = peer.simulate(
-            values, par, FINE_TOLERANCES[-1], kick_width=width, count=True
-        )
-        error = None
-        if reason is None and len(peer_times) == len(reference.time):
-            error = _error(omega0 * (1.0 + states[:, 3]), reference.rotation_speed.values, kick)
-        rows.append(
-            {
-                "kick_width_s": width,
-                "tolerance_1": FINE_TOLERANCES[-1],
-                "failure": reason,
-                "error_relative_to_kick": error,
-                "accepted_steps": peer.accepted,
-            }
-        )
-    return rows
+    speed = reference.rotation_speed.values
+    return [
+        {"kick_width_s": width, **_peer_rung(peer, values, par, FINE_TOLERANCES[-1], speed, width)}
+        for width in KICK_WIDTHS_S
+    ]
 
 
 def run() -> dict:
@@ -879,15 +861,14 @@ def run() -> dict:
         }
     # the kernel's RK4 at a step the smooth motion allows, each against the same method
     # at 1/16 ms, and JiTCDDE at that error (its ladder continued to finer tolerances)
-    higher = {}
+    higher, delay_cases = {}, []
     for integrator, formulation, dt, point in HIGHER_ORDER:
         case = _stable_point(
             peer, point, method=(integrator, formulation), dt=dt, tolerances=FINE_TOLERANCES
         )
-        delay_steps = case["kernel"]["stationary_delay_s"] / dt
-        higher[f"{integrator}/{formulation} at {point[0]:g}, {point[1]:g}"] = {
+        entry = {
             "point_omega0_nu": point,
-            "stationary_delay_over_dt": delay_steps,
+            "stationary_delay_over_dt": case["kernel"]["stationary_delay_s"] / dt,
             "kernel": case["kernel"],
             "reference_dt_s": case["reference_dt_s"],
             "jitcdde": {key: case["jitcdde"][key] for key in COARSE_PEER_KEYS},
@@ -897,7 +878,9 @@ def run() -> dict:
                 "time_ratio_jitcdde_to_kernel_median_of_rounds"
             ],
         }
-    delay_cases = [case for name, case in higher.items() if name.startswith("rk4/delay")]
+        higher[f"{integrator}/{formulation} at {point[0]:g}, {point[1]:g}"] = entry
+        if formulation == "delay":
+            delay_cases.append(entry)
     all_meet = all(case["jitcdde"]["meets_kernel_error"] for case in delay_cases)
     # a ratio at equal accuracy only where JiTCDDE reached the kernel's error everywhere
     worst_delay = (
@@ -1023,7 +1006,7 @@ def main() -> None:
         + ("n/a (JiTCDDE missed the kernel's error)" if worst is None else f"{worst:.1f}x")
     )
     for row in results["kick_width_check"]:
-        error = row["error_relative_to_kick"]
+        error = row.get("error_relative_to_kick")
         print(
             f"JiTCDDE's kick over {row['kick_width_s']:.0e} s at tolerance "
             f"{row['tolerance_1']:.0e}: "
