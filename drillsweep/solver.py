@@ -29,6 +29,7 @@ INTEGRATORS = tuple(numerics_kernel.INTEGRATORS)  # the parts the kernel is asse
 DEPTH_FORMULATIONS = tuple(numerics_kernel.FORMULATIONS)
 # the readings of T_f H(U̇) in eq. 8 for a bit at axial rest (numerics/contacts.py)
 REST_TORQUES = ("proportional", "full")
+COARSE_METHODS = ("linear_acceleration", "rk4")  # the methods of coarse steps
 SETTLE_BLOCKS_PER_WINDOW = 100  # check intervals per window at most, with settle_stop
 
 
@@ -64,6 +65,10 @@ class SolverOptions:
     # Fewer at a point whose delay t_n0 they would resolve by less than
     # min_steps_per_delay (coarse_at)
     coarse_steps: int = 1
+    # the method of those steps: the integrator's own (linear_acceleration, second order)
+    # or rk4, fourth order, which also takes the improved law's steps where each of its
+    # rows acts by its mean force (numerics/rk4.py)
+    coarse_method: str = "linear_acceleration"
     min_steps_per_delay: float = 10.0  # dt must resolve t_n0 = 2π/(nΩ0) by this factor
     surface_nodes_per_step: float = 2.0  # surface nodes per angle turned in one step
     iteration_tolerance: float = 1e-9  # relative velocity tolerance of the implicit step
@@ -120,6 +125,7 @@ class SolverOptions:
                 "1 with solver.integrator = rk4 (coarse steps are the linear acceleration "
                 "method's)",
             )
+        check_choice("solver.coarse_method", self.coarse_method, COARSE_METHODS)
         check_real("solver.surface_nodes_per_step", self.surface_nodes_per_step, lower=0.5)
         check_real(
             "solver.iteration_tolerance", self.iteration_tolerance, lower=0.0, lower_open=True
@@ -304,6 +310,7 @@ class Simulator:
             self.options.depth_of_cut,
             self.law.kernel_key(),
             self.options.coarse_steps > 1,
+            self.options.coarse_method,
         )
         self._par_template, self._opt_template = self._templates()
         self.kernel_seconds = 0.0  # time spent inside the compiled kernel

@@ -291,6 +291,7 @@ _READ_ONLY_WHERE = (
     ("settle_fraction_tolerance", *_SETTLE),
     ("settle_checks", *_SETTLE),
     ("coarse_steps", *_IMPLICIT),
+    ("coarse_method", "solver.coarse_steps > 1", lambda s: s.coarse_steps > 1),
 )
 
 
@@ -301,11 +302,16 @@ def _warn_of_ignored_settings(slices) -> None:
     messages = {}
     for physics in slices:
         solver = physics.solver
-        if solver.coarse_steps > 1 and physics.law.parts.STEP_AVERAGED:
+        if (
+            solver.coarse_steps > 1
+            and solver.coarse_method == "linear_acceleration"
+            and physics.law.parts.STEP_AVERAGED
+        ):
             messages[
                 f"solver.coarse_steps = {solver.coarse_steps} is ignored for model "
                 f"{physics.law.name}: its forces are averaged over the angle a step turns, "
-                "so it takes steps of dt only (docs/model.md)"
+                "so it takes steps of dt only with solver.coarse_method = "
+                "linear_acceleration (rk4 takes its coarse steps; docs/model.md)"
             ] = None
         for name, where, read in _READ_ONLY_WHERE:
             if getattr(solver, name) != getattr(default, name) and not read(solver):

@@ -239,3 +239,10 @@ def test_a_setting_the_configuration_ignores_is_warned_about(composer):
         sweep_spec(composer(*FAST, "solver.integrator=rk4", "solver.max_iterations=5"))
     with pytest.warns(UserWarning, match="solver.coarse_steps = 4 is ignored for model improved"):
         sweep_spec(composer(*FAST, "model=improved", "solver.coarse_steps=4"))
+    with pytest.warns(UserWarning, match="solver.coarse_method = 'rk4' is ignored"):
+        sweep_spec(composer(*FAST, "solver.coarse_method=rk4"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # rk4 coarse steps are the sawtooth's too: no warning
+        sweep_spec(
+            composer(*FAST, "model=improved", "solver.coarse_steps=4", "solver.coarse_method=rk4")
+        )

@@ -112,14 +112,15 @@ def test_coarse_steps_are_recorded_in_the_run():
     assert result.metrics[METRIC_INDEX["force_evaluations_per_step"]] < 0.3
 
 
+@pytest.mark.parametrize("method", ["linear_acceleration", "rk4"])
 @pytest.mark.parametrize(
     "point, stop",
     [(STABLE, 1.0), (UNSTABLE, 2.0)],  # the perturbation dies out; settles
 )
-def test_the_early_stops_fire_at_check_interval_ends_with_coarse_steps(point, stop):
+def test_the_early_stops_fire_at_check_interval_ends_with_coarse_steps(point, stop, method):
     """A coarse step never crosses the end of a check interval, where both stops test."""
     label, fine = simulate_point(*point)
-    coarse_label, coarse = simulate_point(*point, coarse_steps=4)
+    coarse_label, coarse = simulate_point(*point, coarse_steps=4, coarse_method=method)
     assert coarse["early_stop"] == fine["early_stop"] == stop
     assert coarse_label == label
     check_steps = SolverOptions().check_steps
@@ -157,3 +158,118 @@ def test_inside_a_coarse_step_the_surface_the_blade_meets_is_linear_in_time():
     after, before = pieces[coarse + 1 : n + 1 : coarse], pieces[coarse - 1 : n - 1 : coarse]
     bend = np.abs(after - 2 * ends + before)
     assert np.max(bend) > 1e-6 * np.max(np.abs(np.diff(back)))
+
+
+# ---- the higher-order coarse step (solver.coarse_method = rk4) ------------------------
+RK4_COARSE = {"coarse_method": "rk4"}
+
+
+def test_higher_order_coarse_steps_keep_their_error_as_they_lengthen(reference):
+    """RK4 over m steps of dt: far closer to the reference than the fine steps of dt, and
+    no worse at 8 dt than at 2 dt (a second-order coarse step loses 16× there). What is
+    left is the fine steps' error where the bit meets the kick's kinks (the first blade
+    sectors after t = 0), which the coarse steps leave to them."""
+    ref, ref_dt = reference
+    dt = 5e-4
+    fine = speed_error(simulate(*STABLE, dt=dt, **SMOOTH), ref, ref_dt)
+    errors = {}
+    for coarse in (2, 4, 8):
+        run = simulate(*STABLE, dt=dt, coarse_steps=coarse, **RK4_COARSE, **SMOOTH)
+        assert run.attrs["coarse_fraction"] > 0.97
+        errors[coarse] = speed_error(run, ref, ref_dt)
+        assert errors[coarse] < 0.1 * fine
+    assert errors[8] < 2.0 * errors[2]
+
+
+def _accelerations(run, point):
+    """(Ü, Φ̈) at the stored steps, from the weight and torque on bit (motion.reactions)."""
+    ds = DrillString()
+    steady = Simulator().stationary(*point)
+    t = run.time.values
+    axial = (
+        steady.weight_on_bit
+        - ds.axial_damping * run.axial_velocity.values
+        - ds.axial_stiffness * (run.bit_position.values - steady.feed_velocity * t)
+        - run.weight_on_bit.values
+    ) / ds.mass
+    torsional = (
+        -ds.torsional_damping * run.rotation_speed.values
+        - ds.torsional_stiffness * (run.bit_angle.values - steady.rotation_speed * t)
+        - run.torque_on_bit.values
+    ) / ds.inertia
+    return axial, torsional
+
+
+@pytest.mark.parametrize("depth_of_cut", ["delay", "surface"])
+def test_the_stored_steps_inside_a_higher_order_coarse_step_lie_on_the_quintic(depth_of_cut):
+    """The quintic Hermite interpolant of each coarse step's ends (positions, velocities,
+    accelerations), built here from the stored ends alone, past the kick's kinks, where
+    every step is a coarse one."""
+    coarse = 4
+    options = {**SMOOTH, "depth_of_cut": depth_of_cut, "coarse_steps": coarse, **RK4_COARSE}
+    run = simulate(*STABLE, **options)
+    h = coarse * float(run.time[1])
+    acc_u, acc_phi = _accelerations(run, STABLE)
+    first = int(0.5 / float(run.time[1])) // coarse * coarse  # 0.5 s: past the kinks
+    for x_name, v_name, a in (
+        ("bit_position", "axial_velocity", acc_u),
+        ("bit_angle", "rotation_speed", acc_phi),
+    ):
+        x, v = run[x_name].values[first:], run[v_name].values[first:]
+        a = a[first:]
+        n = (x.size - 1) // coarse
+        x0, v0, a0 = x[: n * coarse : coarse], v[: n * coarse : coarse], a[: n * coarse : coarse]
+        x1, v1, a1 = x[coarse::coarse][:n], v[coarse::coarse][:n], a[coarse::coarse][:n]
+        scale = np.max(np.abs(np.diff(x)))  # one step's change
+        for k in range(1, coarse):
+            s = k / coarse
+            # the basis of the quintic Hermite interpolant on [0, 1]
+            h0 = 1 - 10 * s**3 + 15 * s**4 - 6 * s**5
+            h1 = s - 6 * s**3 + 8 * s**4 - 3 * s**5
+            h2 = 0.5 * s**2 - 1.5 * s**3 + 1.5 * s**4 - 0.5 * s**5
+            quintic = (h0 * x0 + h1 * h * v0 + h2 * h * h * a0
+                       + (1 - h0) * x1 + (-4 * s**3 + 7 * s**4 - 3 * s**5) * h * v1
+                       + (0.5 * s**3 - s**4 + 0.5 * s**5) * h * h * a1)  # fmt: skip
+            assert np.max(np.abs(x[k::coarse][:n] - quintic)) < 1e-9 * scale
+
+
+def test_a_limit_cycle_through_axial_rest_keeps_its_motion_with_higher_order_coarse_steps():
+    label, fine = simulate_point(*UNSTABLE)
+    coarse_label, coarse = simulate_point(*UNSTABLE, coarse_steps=4, **RK4_COARSE)
+    assert 0.2 < coarse["coarse_fraction"] < 0.9
+    assert coarse_label == label == "oscillating"
+    assert coarse["rest_fraction"] == pytest.approx(fine["rest_fraction"], abs=0.03)
+    for high, low in (("rotation_speed_max", "rotation_speed_min"),
+                      ("depth_of_cut_max", "depth_of_cut_min")):  # fmt: skip
+        amplitude = fine[high] - fine[low]
+        assert coarse[high] - coarse[low] == pytest.approx(amplitude, rel=0.03)
+
+
+def test_the_sawtooth_takes_higher_order_coarse_steps_only_where_its_rows_act_by_their_mean():
+    """At the stable point every row's chips are fast enough to act by their mean force,
+    and the run takes coarse steps; where no row ever does (a chip cutoff far above any
+    chip rate), it takes none, and is the run of steps of dt to the last bit."""
+    _, smooth = simulate_point(*STABLE, model="improved", coarse_steps=4, **RK4_COARSE)
+    assert smooth["coarse_fraction"] > 0.9
+    resolved = {"chip_cutoff": 1e6, "resolved_chip_steps": 0.0}
+    _, fine = simulate_point(*STABLE, model="improved", **resolved)
+    _, coarse = simulate_point(*STABLE, model="improved", coarse_steps=4, **RK4_COARSE, **resolved)
+    assert coarse["coarse_fraction"] == 0.0
+    assert coarse == fine
+
+
+def test_the_unity_sawtooth_takes_the_original_laws_higher_order_coarse_steps():
+    """With S ≡ 1 the rows add up to eq. 2 (the invariant of tests/test_kernel.py), and
+    the coarse steps are taken where the original law takes them."""
+    options = {**SMOOTH, "depth_of_cut": "surface", "coarse_steps": 4, **RK4_COARSE}
+    unity = simulate(*STABLE, model="improved", sawtooth="unity", **options)
+    original = simulate(*STABLE, **options)
+    assert unity.attrs["coarse_fraction"] == original.attrs["coarse_fraction"] > 0.9
+    for name in ("rotation_speed", "bit_position", "depth_of_cut"):
+        scale = np.max(np.abs(original[name].values))
+        np.testing.assert_allclose(unity[name].values, original[name].values, atol=1e-9 * scale)
+
+
+def test_a_bad_coarse_method_names_the_option():
+    with pytest.raises(ParameterError, match=r"solver\.coarse_method"):
+        SolverOptions(coarse_method="rk45")

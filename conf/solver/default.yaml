@@ -21,7 +21,8 @@ settle_stop: true             # stop once the motion has settled (its window hal
 settle_tolerance: 0.01        # extremes' drift, continued to the end of the run, / range
 settle_fraction_tolerance: 0.03   # means (/ range) and time fractions, half to half
 settle_checks: 3              # checks in a row
-coarse_steps: 1               # steps of dt one step spans in smooth phases (1: none; original law)
+coarse_steps: 1               # steps of dt one step spans in smooth phases (1: none)
+coarse_method: linear_acceleration   # their method (original law only), or rk4 (both laws)
 min_steps_per_delay: 10.0     # dt <= t_n0 / this, checked before any work
 surface_nodes_per_step: 2.0
 iteration_tolerance: 1.0e-9

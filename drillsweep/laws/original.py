@@ -96,6 +96,12 @@ def factors(lp, rows, phases, turned, depth):
 
 
 @njit(inline="always", error_model="numpy")
+def steady_factors(lp, rows, turned, depth):
+    """Eq. 2's factors are constant: (True, 1, 1)."""
+    return True, 1.0, 1.0
+
+
+@njit(inline="always", error_model="numpy")
 def advance(lp, rows, phases, turned, depth):
     """Eq. 2 carries no phase."""
     return
@@ -114,6 +120,7 @@ PARTS = types.SimpleNamespace(
     holding_limits=holding_limits,
     cutting_per_depth=cutting_per_depth,
     factors=factors,
+    steady_factors=steady_factors,
     advance=advance,
     STEP_AVERAGED=False,
 )

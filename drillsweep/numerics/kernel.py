@@ -96,7 +96,12 @@ from .statistics import CONTRACT, EARLY_STOP_BLOCKS
 INTEGRATORS = {module.NAME: module for module in (linear_acceleration, rk4)}
 # a coarse step is taken only where the depth of cut stays above this share of d0
 COARSE_DEPTH_MARGIN = 0.25
+# a higher-order coarse step is not taken across the first BREAKS blade sectors the bit
+# turns after the kick, where the history holds the kick's kinks (kernel loop)
+BREAKS = 4
 FORMULATIONS = {module.NAME: module for module in (delay, surface)}
+# the methods of coarse steps: the integrator's own (None) or RK4's (rk4.make_coarse)
+COARSE_METHODS = (None, linear_acceleration.NAME, rk4.NAME)
 
 
 class KeyedCache(FunctionCache):
@@ -118,9 +123,11 @@ def blade_surface(u0, d0, u1, d1, blades, inv_h):
     return back0, (blades * u1 - d1 - back0) * inv_h
 
 
-def _assemble(law, integrator, depth, coarse_steps=False):
+def _assemble(law, integrator, depth, coarse_steps=False, coarse_method=None):
     """The kernel's Python function for the parts (law and depth are namespaces), with
-    coarse steps in smooth phases where ``coarse_steps`` is true."""
+    coarse steps in smooth phases where ``coarse_steps`` is true: of the integrator's
+    own method, or of ``coarse_method`` (a namespace of ``rk4.make_coarse``) where one
+    is given."""
     switching, factors = law.switching, law.factors
     forces = contacts.make_forces(law)
     holding_limits, advance, start_phases = law.holding_limits, law.advance, law.start_phases
@@ -133,10 +140,17 @@ def _assemble(law, integrator, depth, coarse_steps=False):
         integrator.remember,
     )
     # a step-averaged law (the improved law's sawtooth) averages its chips over the angle
-    # a step turns: a longer step would change its forces, so it takes none
-    # (without them the code of coarse steps is not compiled: it costs steps of dt 10 %
-    # of their time where it is, with opt[O_COARSE] at 1)
-    coarse_capable = coarse_steps and integrator.COARSE and not law.STEP_AVERAGED
+    # a step turns: a longer step of the integrator's would change its forces, so it
+    # takes none. The higher-order coarse step (rk4.make_coarse) holds the law's factors
+    # constant over the step, and is taken only where the law says they are
+    # (steady_factors at both ends): the sawtooth takes it where each of its rows acts by
+    # its mean force. (Without coarse steps their code is not compiled: it costs steps
+    # of dt 10 % of their time where it is, with opt[O_COARSE] at 1)
+    higher_order = coarse_steps and integrator.COARSE and coarse_method is not None
+    coarse_capable = coarse_steps and integrator.COARSE and (higher_order or not law.STEP_AVERAGED)
+    steady_factors = law.steady_factors
+    if higher_order:
+        coarse_step, fill = coarse_method.coarse_step, coarse_method.fill
     setup_step, within, restart = integrator.setup_step, integrator.within, integrator.restart
     present_accelerations = integrator.present_accelerations
     far_from_switches, keeps_sign = contacts.far_from_switches, contacts.keeps_sign
@@ -236,6 +250,7 @@ def _assemble(law, integrator, depth, coarse_steps=False):
         coarse_stored = 0
         start_u, start_phi, back0, back_rate, jerk_u, jerk_phi = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
         inv_h_coarse = 1.0 / h_coarse
+        sectors_per_rad = blades / (2.0 * math.pi)
         i = 0
         while i < n_steps:
             u0_, v0_, p0_, w0_ = pos[i], vel[i], ang[i], spd[i]
@@ -251,7 +266,50 @@ def _assemble(law, integrator, depth, coarse_steps=False):
                 and (to_block < 0 or to_block >= coarse)
                 and far_from_switches(v0_, a_u0, w0_, a_phi0, dep[i], d_margin, h_coarse)
             )
-            while True:
+            taken = False  # a higher-order coarse step taken
+            stride, t1 = 1, (i + 1) * dt
+            if higher_order and attempt:
+                steady, f_tc, f_wc = steady_factors(lp, rows, w0_ * dt, dep[i])
+                if steady:
+                    t1 = (i + coarse) * dt
+                    (
+                        u1, v1, p1, w1, d1, j_new, lag, au1, ap1, branches, s0, r0, s1, r1,
+                        rates_known,
+                    ) = coarse_step(
+                        par, lp, pos, vel, ang, spd, surface, i, h_coarse, dep[i], a_u0,
+                        a_phi0, j_lag, lower_node, lower_old, f_tc, f_wc,
+                    )  # fmt: skip
+                    evaluations += 4
+                    steady_end, _, _ = steady_factors(lp, rows, w1 * dt, d1)
+                    # the kick at t = 0 leaves a kink in the history, which the look-up
+                    # meets where the bit has turned a blade sector since, and smoother
+                    # ones at the following sectors: a step across one of the first
+                    # BREAKS of them would lose RK4's order (breaking points of a delay
+                    # equation); steps of dt take them
+                    q0 = (p0_ - ang[0]) * sectors_per_rad
+                    q1 = (p1 - ang[0]) * sectors_per_rad
+                    taken = (
+                        rates_known
+                        and not (min(q0, q1) < BREAKS and math.floor(q0) != math.floor(q1))
+                        and steady_end
+                        and v1 * v0_ > 0.0
+                        and w1 * w0_ > 0.0
+                        and far_from_switches(v1, au1, w1, ap1, d1, d_margin, h_coarse)
+                    )
+                    if taken:
+                        # the stored steps inside, written as they are checked
+                        taken = fill(
+                            par, pos, vel, ang, spd, dep, wob, tob, i, coarse, h_coarse, a_u0,
+                            a_phi0, u1, v1, p1, w1, au1, ap1, s0, r0, s1, r1, d_margin,
+                        )  # fmt: skip
+                    if taken:
+                        f_t, f_w = f_tc, f_wc
+                if not taken:
+                    # discarded: the step of dt instead, and the next attempt not before
+                    # a coarse step's length has passed
+                    attempt = False
+                    retry_at = i + coarse
+            while not taken:
                 if attempt:
                     if not in_a_row:
                         mem_coarse = restart(cst_coarse, mem, dep[i], branches)
@@ -299,7 +357,15 @@ def _assemble(law, integrator, depth, coarse_steps=False):
                 # a coarse step's length has passed (a switch is near)
                 attempt = False
                 retry_at = i + coarse
-            if attempt:
+            if taken:
+                # a higher-order coarse step: clear of every switch, its stored steps
+                # inside written by its fill; the fine steps after it start their
+                # predictor afresh
+                stride = coarse
+                a_u, a_phi = au1, ap1
+                mem = remember(cst, mem, a_u, a_phi, d1, f_t, f_w, branches, True)
+                in_a_row = False
+            elif attempt:
                 # a coarse step: clear of every switch, so the contact logic has nothing
                 # to settle; its end accelerations are the step's
                 a_u, a_phi = au1, ap1
@@ -358,23 +424,26 @@ def _assemble(law, integrator, depth, coarse_steps=False):
 
             # ---- commit steps i+1 .. i+stride: inside a coarse step the method's
             # interpolant, and d with the surface the blade meets (U − d/n) linear in time
-            if stride > 1:
+            if stride > 1 and not taken:
                 back0, back_rate = blade_surface(u0_, dep[i], u1, d1, blades, inv_h_coarse)
                 jerk_u = (a_u - start_u) * inv_h_coarse
                 jerk_phi = (a_phi - start_phi) * inv_h_coarse
             u_prev, p_prev = u0_, p0_
             for k in range(1, stride + 1):
                 ik = i + k
-                if k < stride:
-                    tau = k * dt
-                    tk = ik * dt
-                    uk, vk, auk = within(u0_, v0_, start_u, jerk_u, tau)
-                    pk, wk, apk = within(p0_, w0_, start_phi, jerk_phi, tau)
-                    dk = blades * uk - (back0 + back_rate * tau)
+                if taken and k < stride:  # written by the fill
+                    uk, vk, pk, wk, dk = pos[ik], vel[ik], ang[ik], spd[ik], dep[ik]
                 else:
-                    uk, vk, pk, wk, dk, auk, apk, tk = u1, v1, p1, w1, d1, a_u, a_phi, t1
-                pos[ik], vel[ik], ang[ik], spd[ik], dep[ik] = uk, vk, pk, wk, dk
-                wob[ik], tob[ik] = reactions(par, tk, uk, vk, pk, wk, auk, apk)
+                    if k < stride:
+                        tau = k * dt
+                        tk = ik * dt
+                        uk, vk, auk = within(u0_, v0_, start_u, jerk_u, tau)
+                        pk, wk, apk = within(p0_, w0_, start_phi, jerk_phi, tau)
+                        dk = blades * uk - (back0 + back_rate * tau)
+                    else:
+                        uk, vk, pk, wk, dk, auk, apk, tk = u1, v1, p1, w1, d1, a_u, a_phi, t1
+                    pos[ik], vel[ik], ang[ik], spd[ik], dep[ik] = uk, vk, pk, wk, dk
+                    wob[ik], tob[ik] = reactions(par, tk, uk, vk, pk, wk, auk, apk)
                 flag = 0
                 if stick:
                     flag |= F_STICK
@@ -484,24 +553,35 @@ _KERNELS: dict = {}
 
 
 def kernel_for(
-    law_parts, integrator: str, formulation: str, law_key: str, coarse_steps: bool = False
+    law_parts,
+    integrator: str,
+    formulation: str,
+    law_key: str,
+    coarse_steps: bool = False,
+    coarse_method: str | None = None,
 ):
     """The compiled (or cached) kernel for one law, integrator and formulation, able to
-    take coarse steps in smooth phases if ``coarse_steps`` (``solver.coarse_steps`` > 1).
+    take coarse steps in smooth phases if ``coarse_steps`` (``solver.coarse_steps`` > 1),
+    of the integrator's method or, with ``coarse_method = "rk4"``, of RK4
+    (``solver.coarse_method``).
 
     ``law_parts`` is the law's namespace of kernel functions, ``law_key`` names it (see
     ``BitRockLaw.kernel_key``). Kernels are built once per process and key.
     """
-    key = (law_key, integrator, formulation, coarse_steps, id(law_parts))
+    if coarse_method not in COARSE_METHODS:
+        raise ValueError(f"coarse_method = {coarse_method!r}: one of {COARSE_METHODS}")
+    higher_order = coarse_steps and coarse_method == rk4.NAME
+    key = (law_key, integrator, formulation, coarse_steps, higher_order, id(law_parts))
     if key in _KERNELS:
         return _KERNELS[key]
     integrator_module = INTEGRATORS[integrator]
     depth_module = FORMULATIONS[formulation]
     step_parts = integrator_module.make(law_parts, depth_module)
-    py_func = _assemble(law_parts, step_parts, depth_module, coarse_steps)
+    coarse_parts = rk4.make_coarse(law_parts, depth_module) if higher_order else None
+    py_func = _assemble(law_parts, step_parts, depth_module, coarse_steps, coarse_parts)
     digest = _parts_digest(law_parts)
     dispatcher = njit(error_model="numpy", _nrt=False, fastmath=CONTRACT)(py_func)
-    variant = "/coarse" if coarse_steps else ""
+    variant = ("/coarse-rk4" if higher_order else "/coarse") if coarse_steps else ""
     dispatcher._cache = KeyedCache(
         py_func, f"{law_key}/{integrator}/{formulation}{variant}/{digest}"
     )
