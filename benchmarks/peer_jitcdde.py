@@ -21,6 +21,11 @@ What is measured, in one run:
 * The stable point again with our kernel's coarse steps (``solver.coarse_steps`` of 4 and
   8 dt, ``COARSE_STEPS``), which cover that smooth run whole: a longer step, a larger
   error, and JiTCDDE at that error (``stable_coarse_steps``).
+* The stable point again with the maps' method and higher-order coarse steps in smooth
+  phases (``solver.coarse_method = rk4``, ``solver.coarse_steps`` of 4 and 8 dt,
+  ``HIGHER_ORDER_COARSE_STEPS``), in both formulations: a method the maps can use, the
+  fine step at every event. Each against the same method at 1/16 ms without coarse steps,
+  JiTCDDE along the fine ladder (``stable_higher_order_coarse_steps``).
 * The stable point again with the kernel's RK4 step (``solver.integrator = rk4``) at
   5 ms, which that smooth run allows (``HIGHER_ORDER``, in both depth-of-cut
   formulations), each against the same method at 1/16 ms, and JiTCDDE along a ladder
@@ -107,6 +112,10 @@ REPEATS = 5
 ROUNDS = 31  # interleaved rounds of the timings at equal accuracy (best of each)
 COARSE_STEPS = (4, 8)  # the kernel's coarse steps at the stable point, in dt
 DEFAULT_METHOD = (SolverOptions.integrator, SolverOptions.depth_of_cut)  # the maps' method
+DEFAULT_COARSE_METHOD = SolverOptions.coarse_method
+# the maps' method with higher-order coarse steps (solver.coarse_method = rk4) of these
+# lengths in dt, at the stable point, in each formulation
+HIGHER_ORDER_COARSE_STEPS = (4, 8)
 # the kernel's RK4 step where the motion is smooth throughout: (integrator, formulation,
 # dt [s], (ω0, ν)); 5 ms resolves the stable point's delay t_n0 = 75.0 ms by 15.0 steps.
 # Beside it (same ν) the delay is 15.25, 15.5 and 15.75 steps of 5 ms
@@ -428,7 +437,7 @@ def _first_time(times, condition):
     return round(float(times[np.argmax(condition)]), 6) if np.any(condition) else None
 
 
-def _options(dt, coarse=1, method=DEFAULT_METHOD):
+def _options(dt, coarse=1, method=DEFAULT_METHOD, coarse_method=DEFAULT_COARSE_METHOD):
     integrator, formulation = method
     return SolverOptions(
         dt=dt,
@@ -436,16 +445,17 @@ def _options(dt, coarse=1, method=DEFAULT_METHOD):
         window=WINDOW_S,
         early_stop=False,
         coarse_steps=coarse,
+        coarse_method=coarse_method,
         integrator=integrator,
         depth_of_cut=formulation,
     )
 
 
-def _kernel_run(point, dt, coarse=1, method=DEFAULT_METHOD):
-    """Our kernel at ``point`` with step ``dt`` (and coarse steps of ``coarse`` dt in smooth
-    phases), ``method`` = (integrator, depth-of-cut formulation): (simulator, result,
-    samples every SAMPLE_S)."""
-    sim = Simulator(options=_options(dt, coarse, method))
+def _kernel_run(point, dt, coarse=1, method=DEFAULT_METHOD, coarse_method=DEFAULT_COARSE_METHOD):
+    """Our kernel at ``point`` with step ``dt`` (and coarse steps of ``coarse`` dt of
+    ``coarse_method`` in smooth phases), ``method`` = (integrator, depth-of-cut
+    formulation): (simulator, result, samples every SAMPLE_S)."""
+    sim = Simulator(options=_options(dt, coarse, method, coarse_method))
     result = sim.run(*point)
     return sim, result, sim.trajectory(int(round(SAMPLE_S / dt)))
 
@@ -456,17 +466,24 @@ def _error(speed, reference, kick):
 
 
 def _stable_point(
-    peer, point=STABLE_POINT, coarse=1, method=DEFAULT_METHOD, dt=None, tolerances=TOLERANCES
+    peer,
+    point=STABLE_POINT,
+    coarse=1,
+    method=DEFAULT_METHOD,
+    dt=None,
+    tolerances=TOLERANCES,
+    coarse_method=DEFAULT_COARSE_METHOD,
 ):
     """Errors against the fine reference and times per simulation at ``point`` (the stable
     point, or the oscillating one), the kernel with ``method`` (integrator, formulation)
-    at step ``dt`` (None: the default) with coarse steps of ``coarse`` dt, JiTCDDE along
-    ``tolerances``. The reference is the same method at the default step / REFINEMENT."""
+    at step ``dt`` (None: the default) with coarse steps of ``coarse`` dt of
+    ``coarse_method``, JiTCDDE along ``tolerances``. The reference is the same method at
+    the default step / REFINEMENT, without coarse steps."""
     fine = SolverOptions().dt / REFINEMENT
     dt = SolverOptions().dt if dt is None else dt
     # these runs also compile (or load) and warm up the kernel before it is timed
     _, _, reference = _kernel_run(point, fine, method=method)
-    ours, _, samples = _kernel_run(point, dt, coarse, method)
+    ours, _, samples = _kernel_run(point, dt, coarse, method, coarse_method)
     times, ref_speed = reference.time.values, reference.rotation_speed.values
     if not np.allclose(samples.time.values, times, atol=1e-9):
         raise RuntimeError("reference and kernel samples are not at the same times")
@@ -529,6 +546,7 @@ def _stable_point(
             "dt_s": dt,
             "stationary_delay_s": _delay(par),
             "coarse_steps": coarse,
+            "coarse_method": coarse_method,
             "error_relative_to_kick": kernel_error,
             "steps": steps,
             "seconds_per_simulation": kernel_seconds,
@@ -859,6 +877,27 @@ def run() -> dict:
             "jitcdde": {key: case["jitcdde"][key] for key in COARSE_PEER_KEYS},
             "time_ratio_jitcdde_to_kernel": case["time_ratio_jitcdde_to_kernel"],
         }
+    # the maps' method with higher-order coarse steps in smooth phases (the fine step at
+    # every event: a method the maps can use), against the method's fine reference
+    higher_coarse = {}
+    for formulation in ("surface", "delay"):
+        for m in HIGHER_ORDER_COARSE_STEPS:
+            case = _stable_point(
+                peer,
+                coarse=m,
+                method=(DEFAULT_METHOD[0], formulation),
+                tolerances=FINE_TOLERANCES,
+                coarse_method="rk4",
+            )
+            higher_coarse[f"{formulation}/{m}"] = {
+                "kernel": case["kernel"],
+                "reference_dt_s": case["reference_dt_s"],
+                "jitcdde": {key: case["jitcdde"][key] for key in COARSE_PEER_KEYS},
+                "time_ratio_jitcdde_to_kernel": case["time_ratio_jitcdde_to_kernel"],
+                "time_ratio_jitcdde_to_kernel_median_of_rounds": case[
+                    "time_ratio_jitcdde_to_kernel_median_of_rounds"
+                ],
+            }
     # the kernel's RK4 at a step the smooth motion allows, each against the same method
     # at 1/16 ms, and JiTCDDE at that error (its ladder continued to finer tolerances)
     higher, delay_cases = {}, []
@@ -896,6 +935,7 @@ def run() -> dict:
         "stable": stable,
         "oscillating": oscillating,
         "stable_coarse_steps": coarse,
+        "stable_higher_order_coarse_steps": higher_coarse,
         "stable_higher_order": higher,
         "stable_higher_order_delay_worst_ratio": worst_delay,
         "stable_higher_order_delay_all_meet_kernel_error": all_meet,
@@ -987,6 +1027,18 @@ def main() -> None:
             f"{case['jitcdde']['tolerance_1']:g}: "
             f"{case['jitcdde']['seconds_per_simulation'] * 1e3:.2f} ms, "
             f"{case['time_ratio_jitcdde_to_kernel']:.1f}x"
+        )
+    for name, case in results["stable_higher_order_coarse_steps"].items():
+        formulation, m = name.split("/")
+        print(
+            f"stable point, the maps' method with higher-order coarse steps of {m} dt "
+            f"({formulation}): error {case['kernel']['error_relative_to_kick']:.2e} of the "
+            f"kick, {case['kernel']['seconds_per_simulation'] * 1e3:.2f} ms; JiTCDDE at "
+            f"tolerance {case['jitcdde']['tolerance_1']:g} (meets the error: "
+            f"{case['jitcdde']['meets_kernel_error']}): "
+            f"{case['jitcdde']['seconds_per_simulation'] * 1e3:.2f} ms, "
+            f"{case['time_ratio_jitcdde_to_kernel']:.1f}x "
+            f"(median of rounds {case['time_ratio_jitcdde_to_kernel_median_of_rounds']:.1f}x)"
         )
     for name, case in results["stable_higher_order"].items():
         ours, theirs = case["kernel"], case["jitcdde"]

@@ -17,8 +17,8 @@ import xarray as xr
 from . import labels
 from .labels import classify
 from .laws import LAWS, BitRockLaw, OriginalLaw, StationaryDrilling, law_option_names, make_law
+from .numerics import breaks, layout
 from .numerics import kernel as numerics_kernel
-from .numerics import layout
 from .numerics.kernel import compile_kernel, kernel_for
 from .outputs import LABEL_NAMES, METRIC_NAMES, METRIC_UNITS, N_METRICS, STATUS_NAMES
 from .parameters import DrillString
@@ -69,6 +69,11 @@ class SolverOptions:
     # or rk4, fourth order, which also takes the improved law's steps where each of its
     # rows acts by its mean force (numerics/rk4.py)
     coarse_method: str = "linear_acceleration"
+    # rk4 only: coarse steps after the run's first contact event (stick, rest, loss of
+    # contact, a reversal) too, between the events' images in the history (numerics/
+    # breaks.py); false: only before it, the smooth start of a run and a decay to
+    # stationary drilling (docs/model.md says why that is the default)
+    coarse_after_events: bool = False
     min_steps_per_delay: float = 10.0  # dt must resolve t_n0 = 2π/(nΩ0) by this factor
     surface_nodes_per_step: float = 2.0  # surface nodes per angle turned in one step
     iteration_tolerance: float = 1e-9  # relative velocity tolerance of the implicit step
@@ -131,7 +136,7 @@ class SolverOptions:
             "solver.iteration_tolerance", self.iteration_tolerance, lower=0.0, lower_open=True
         )
         check_integer("solver.max_iterations", self.max_iterations, lower=1, upper=1000)
-        for name in ("early_stop", "settle_stop"):
+        for name in ("early_stop", "settle_stop", "coarse_after_events"):
             if not isinstance(getattr(self, name), bool):
                 raise ParameterError(f"solver.{name}", getattr(self, name), "true or false")
         if self.early_stop and self.settle_stop:
@@ -303,6 +308,7 @@ class Simulator:
         self._surface = np.empty(1)
         blocks = self.options.n_steps // self.options.check_steps + 1
         self._blocks = np.empty((blocks, layout.N_BLOCK))  # the settled-motion stop's record
+        self._events = np.empty(breaks.EVENT_FIELDS * breaks.EVENT_SLOTS)  # coarse steps' record
         self._last = None
         self._kernel = kernel_for(
             self.law.parts,
@@ -354,6 +360,7 @@ class Simulator:
         # stop compares cover at least the window its statistics then report
         opt[layout.O_SETTLE_HALF] = max(1, -(-int(opt[layout.O_WINDOW]) // (2 * opts.check_steps)))
         opt[layout.O_SETTLE_CHECKS] = opts.settle_checks
+        opt[layout.O_COARSE_AFTER_EVENTS] = int(opts.coarse_after_events)
         return par, opt
 
     def _pack(self, omega0: float, nu: float):
@@ -391,6 +398,7 @@ class Simulator:
             self._flags,
             self._surface,
             self._blocks,
+            self._events,
             metrics,
         )
 

@@ -292,6 +292,11 @@ _READ_ONLY_WHERE = (
     ("settle_checks", *_SETTLE),
     ("coarse_steps", *_IMPLICIT),
     ("coarse_method", "solver.coarse_steps > 1", lambda s: s.coarse_steps > 1),
+    (
+        "coarse_after_events",
+        "solver.coarse_method = rk4 and solver.coarse_steps > 1",
+        lambda s: s.coarse_steps > 1 and s.coarse_method == "rk4",
+    ),
 )
 
 

@@ -6,6 +6,7 @@ import pytest
 from conftest import speed_error
 
 from drillsweep import DrillString, ParameterError, simulate, simulate_point
+from drillsweep.numerics import breaks
 from drillsweep.outputs import METRIC_INDEX
 from drillsweep.solver import Simulator, SolverOptions
 
@@ -112,7 +113,13 @@ def test_coarse_steps_are_recorded_in_the_run():
     assert result.metrics[METRIC_INDEX["force_evaluations_per_step"]] < 0.3
 
 
-@pytest.mark.parametrize("method", ["linear_acceleration", "rk4"])
+@pytest.mark.parametrize(
+    "method",
+    [
+        {"coarse_method": "linear_acceleration"},
+        {"coarse_method": "rk4", "coarse_after_events": True},  # between the rests too
+    ],
+)
 @pytest.mark.parametrize(
     "point, stop",
     [(STABLE, 1.0), (UNSTABLE, 2.0)],  # the perturbation dies out; settles
@@ -120,7 +127,7 @@ def test_coarse_steps_are_recorded_in_the_run():
 def test_the_early_stops_fire_at_check_interval_ends_with_coarse_steps(point, stop, method):
     """A coarse step never crosses the end of a check interval, where both stops test."""
     label, fine = simulate_point(*point)
-    coarse_label, coarse = simulate_point(*point, coarse_steps=4, coarse_method=method)
+    coarse_label, coarse = simulate_point(*point, coarse_steps=4, **method)
     assert coarse["early_stop"] == fine["early_stop"] == stop
     assert coarse_label == label
     check_steps = SolverOptions().check_steps
@@ -233,10 +240,21 @@ def test_the_stored_steps_inside_a_higher_order_coarse_step_lie_on_the_quintic(d
             assert np.max(np.abs(x[k::coarse][:n] - quintic)) < 1e-9 * scale
 
 
-def test_a_limit_cycle_through_axial_rest_keeps_its_motion_with_higher_order_coarse_steps():
+@pytest.mark.parametrize("after_events", [False, True])
+def test_a_limit_cycle_through_axial_rest_keeps_its_motion_with_higher_order_coarse_steps(
+    after_events,
+):
+    """By default the coarse steps end at the run's first contact event (here the first
+    axial rest, after the vibration has grown from the kick); after it too, they are
+    taken between the rests, clear of the rests' images in the history."""
     label, fine = simulate_point(*UNSTABLE)
-    coarse_label, coarse = simulate_point(*UNSTABLE, coarse_steps=4, **RK4_COARSE)
-    assert 0.2 < coarse["coarse_fraction"] < 0.9
+    coarse_label, coarse = simulate_point(
+        *UNSTABLE, coarse_steps=4, coarse_after_events=after_events, **RK4_COARSE
+    )
+    if after_events:
+        assert 0.2 < coarse["coarse_fraction"] < 0.9
+    else:  # the growth from the kick, before the first rest
+        assert 0.0 < coarse["coarse_fraction"] < 0.2
     assert coarse_label == label == "oscillating"
     assert coarse["rest_fraction"] == pytest.approx(fine["rest_fraction"], abs=0.03)
     for high, low in (("rotation_speed_max", "rotation_speed_min"),
@@ -273,3 +291,40 @@ def test_the_unity_sawtooth_takes_the_original_laws_higher_order_coarse_steps():
 def test_a_bad_coarse_method_names_the_option():
     with pytest.raises(ParameterError, match=r"solver\.coarse_method"):
         SolverOptions(coarse_method="rk45")
+    with pytest.raises(ParameterError, match=r"solver\.coarse_after_events"):
+        SolverOptions(coarse_after_events="yes")
+
+
+def test_the_ring_of_events_finds_their_images_one_and_two_sectors_on():
+    """``breaks.meets_break`` on its own: the kick's images, an event's first two images
+    and not its third, and a refusal once the ring has lost an event whose images could
+    lie ahead."""
+    sector = 1.0
+    events = np.zeros(breaks.EVENT_FIELDS * breaks.EVENT_SLOTS)
+    kick = 0.0
+
+    def meets(count, start, end):
+        return breaks.meets_break(events, count, start, end, kick, sector, 0.0)
+
+    assert meets(0, 2.9, 3.1)  # the kick's third image
+    assert not meets(0, 4.2, 4.4)  # between its images
+    assert not meets(0, 5.9, 6.1)  # past the last one avoided (KICK_LEVELS = 4)
+    count = breaks.record(events, 0, 10.30, 10.31)  # an event between two stored steps
+    assert meets(count, 11.2, 11.305)  # its first image
+    assert meets(count, 12.309, 12.4)  # its second
+    assert not meets(count, 13.2, 13.4)  # its third, smooth enough for RK4
+    assert not meets(count, 11.32, 11.5)
+    # fill the ring with later events; the one at 10.3 is then lost, and a step that
+    # its images could meet is refused although no kept event's image lies there
+    for k in range(breaks.EVENT_SLOTS):
+        count = breaks.record(events, count, 20.0 + 0.01 * k, 20.0 + 0.01 * k)
+    assert meets(count, 21.5, 21.6)
+    assert not meets(count, 40.5, 40.6)  # beyond every image of every event
+
+
+@pytest.mark.parametrize(
+    "before, after, changes",
+    [(1.0, 0.0, True), (0.0, 0.0, False), (-1.0, 1.0, True), (2.0, 1.0, False)],
+)
+def test_a_stop_a_start_and_a_reversal_are_events(before, after, changes):
+    assert breaks.changes_sign_class(before, after) == changes

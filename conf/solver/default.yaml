@@ -23,6 +23,7 @@ settle_fraction_tolerance: 0.03   # means (/ range) and time fractions, half to 
 settle_checks: 3              # checks in a row
 coarse_steps: 1               # steps of dt one step spans in smooth phases (1: none)
 coarse_method: linear_acceleration   # their method (original law only), or rk4 (both laws)
+coarse_after_events: false    # rk4: after the first contact event too (else only before it)
 min_steps_per_delay: 10.0     # dt <= t_n0 / this, checked before any work
 surface_nodes_per_step: 2.0
 iteration_tolerance: 1.0e-9

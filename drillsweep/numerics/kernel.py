@@ -3,7 +3,7 @@
 ``kernel_for(law_parts, "linear_acceleration", "delay", key)`` returns a numba function
 
     simulate(par, opt, lp, rows, phases, pos, vel, ang, spd, dep, wob, tob, flags,
-             surface, blocks, metrics) -> status
+             surface, blocks, events, metrics) -> status
 
 that integrates eqs. 7-8 from the kicked uniform-drilling history, writes the histories
 (U, U̇, Φ, Φ̇, d, weight and torque on bit, flags) and the metrics into arrays its caller
@@ -51,7 +51,7 @@ from numba import njit
 from numba.core.caching import FunctionCache
 from numba.core.compiler_lock import global_compiler_lock
 
-from . import contacts, delay, linear_acceleration, rk4, statistics, surface
+from . import breaks, contacts, delay, linear_acceleration, rk4, statistics, surface
 from .layout import (
     DELAY_NOT_FOUND,
     F_LOOSE,
@@ -68,6 +68,7 @@ from .layout import (
     NONFINITE,
     O_CHECK,
     O_COARSE,
+    O_COARSE_AFTER_EVENTS,
     O_EARLY,
     O_MAX_ITER,
     O_SETTLE,
@@ -96,9 +97,6 @@ from .statistics import CONTRACT, EARLY_STOP_BLOCKS
 INTEGRATORS = {module.NAME: module for module in (linear_acceleration, rk4)}
 # a coarse step is taken only where the depth of cut stays above this share of d0
 COARSE_DEPTH_MARGIN = 0.25
-# a higher-order coarse step is not taken across the first BREAKS blade sectors the bit
-# turns after the kick, where the history holds the kick's kinks (kernel loop)
-BREAKS = 4
 FORMULATIONS = {module.NAME: module for module in (delay, surface)}
 # the methods of coarse steps: the integrator's own (None) or RK4's (rk4.make_coarse)
 COARSE_METHODS = (None, linear_acceleration.NAME, rk4.NAME)
@@ -149,6 +147,8 @@ def _assemble(law, integrator, depth, coarse_steps=False, coarse_method=None):
     higher_order = coarse_steps and integrator.COARSE and coarse_method is not None
     coarse_capable = coarse_steps and integrator.COARSE and (higher_order or not law.STEP_AVERAGED)
     steady_factors = law.steady_factors
+    meets_break, record_event = breaks.meets_break, breaks.record
+    changes_sign_class = breaks.changes_sign_class
     if higher_order:
         coarse_step, fill = coarse_method.coarse_step, coarse_method.fill
     setup_step, within, restart = integrator.setup_step, integrator.within, integrator.restart
@@ -174,7 +174,7 @@ def _assemble(law, integrator, depth, coarse_steps=False, coarse_method=None):
     store_block, settled = statistics.store_block, statistics.settled
     window_statistics, resolve = statistics.window_statistics, contacts.resolve
 
-    def simulate(par, opt, lp, rows, phases, pos, vel, ang, spd, dep, wob, tob, flags, surface, blocks, metrics):  # fmt: skip  # noqa: E501
+    def simulate(par, opt, lp, rows, phases, pos, vel, ang, spd, dep, wob, tob, flags, surface, blocks, events, metrics):  # fmt: skip  # noqa: E501
         """Integrate from the kicked uniform-drilling history; write histories and metrics.
 
         Arrays (float64 unless stated): ``par`` (layout.N_PAR,), ``opt`` int64
@@ -182,7 +182,8 @@ def _assemble(law, integrator, depth, coarse_steps=False, coarse_method=None):
         ``phases`` (2, K) its phases, ``pos``/``vel``/``ang``/``spd``/``dep``/``wob``/``tob``
         (n_steps+1,) U, U̇, Φ, Φ̇, d, W, T, ``flags`` int8 (n_steps+1,), ``surface`` (M,),
         ``blocks`` (n_steps // check interval + 1, N_BLOCK) scratch of the settled-motion
-        stop, ``metrics`` (N_METRICS,). Returns a status code.
+        stop, ``events`` (breaks.EVENT_FIELDS × breaks.EVENT_SLOTS,) scratch of the
+        higher-order coarse steps, ``metrics`` (N_METRICS,). Returns a status code.
         """
         dt = par[P_DT]
         n_steps = opt[O_STEPS]
@@ -250,7 +251,11 @@ def _assemble(law, integrator, depth, coarse_steps=False, coarse_method=None):
         coarse_stored = 0
         start_u, start_phi, back0, back_rate, jerk_u, jerk_phi = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
         inv_h_coarse = 1.0 / h_coarse
-        sectors_per_rad = blades / (2.0 * math.pi)
+        sector = 2.0 * math.pi / blades
+        n_events = 0  # contact events recorded (breaks.record)
+        # higher-order coarse steps after the run's first contact event too (else only
+        # before it: tests/test_coarse.py shows why that is the default)
+        after_events = opt[O_COARSE_AFTER_EVENTS] != 0
         i = 0
         while i < n_steps:
             u0_, v0_, p0_, w0_ = pos[i], vel[i], ang[i], spd[i]
@@ -259,6 +264,7 @@ def _assemble(law, integrator, depth, coarse_steps=False, coarse_method=None):
             # state allows one, then, if it is discarded, the step of dt
             attempt = (
                 coarse > 1
+                and (not higher_order or n_events == 0 or after_events)
                 and i >= retry_at
                 and not stick
                 and not rest
@@ -281,16 +287,14 @@ def _assemble(law, integrator, depth, coarse_steps=False, coarse_method=None):
                     )  # fmt: skip
                     evaluations += 4
                     steady_end, _, _ = steady_factors(lp, rows, w1 * dt, d1)
-                    # the kick at t = 0 leaves a kink in the history, which the look-up
-                    # meets where the bit has turned a blade sector since, and smoother
-                    # ones at the following sectors: a step across one of the first
-                    # BREAKS of them would lose RK4's order (breaking points of a delay
-                    # equation); steps of dt take them
-                    q0 = (p0_ - ang[0]) * sectors_per_rad
-                    q1 = (p1 - ang[0]) * sectors_per_rad
+                    # not across the images of the kick and of the contact events the
+                    # history holds, which would cost RK4 its order (breaks.py): steps of
+                    # dt take them
                     taken = (
                         rates_known
-                        and not (min(q0, q1) < BREAKS and math.floor(q0) != math.floor(q1))
+                        and not meets_break(
+                            events, n_events, p0_, p1, ang[0], sector, abs(w0_) * dt
+                        )
                         and steady_end
                         and v1 * v0_ > 0.0
                         and w1 * w0_ > 0.0
@@ -451,6 +455,18 @@ def _assemble(law, integrator, depth, coarse_steps=False, coarse_method=None):
                     flag |= F_REST
                 if dk <= 0.0:
                     flag |= F_LOOSE
+                # a higher-order kernel records the contact events (after the first
+                # only where its coarse steps go on after events)
+                if (
+                    higher_order
+                    and (n_events == 0 or after_events)
+                    and (
+                        flag != flags[ik - 1]
+                        or changes_sign_class(vel[ik - 1], vk)
+                        or changes_sign_class(spd[ik - 1], wk)
+                    )
+                ):
+                    n_events = record_event(events, n_events, p_prev, pk)
                 flags[ik] = flag
                 j_lag, lower_node, lower_old, max_lag = commit_depth(
                     par, surface, p_prev, u_prev, pk, uk, j_new, lag, j_lag, lower_node,

@@ -21,7 +21,8 @@ N_PAR = 23
 O_STEPS, O_WINDOW, O_EARLY, O_MAX_ITER, O_CHECK = range(5)
 O_SETTLE, O_SETTLE_HALF, O_SETTLE_CHECKS = 5, 6, 7  # on/off, blocks per half, checks in a row
 O_COARSE = 8  # steps of dt one coarse step spans in smooth phases (1: none)
-N_OPT = 9
+O_COARSE_AFTER_EVENTS = 9  # 1: higher-order coarse steps after the first contact event too
+N_OPT = 10
 
 # ---- status codes (names and meanings in outputs.STATUSES) --------------------------------
 OK, NONFINITE, OUT_OF_RANGE, DELAY_NOT_FOUND = range(4)
