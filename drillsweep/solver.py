@@ -127,8 +127,8 @@ class SolverOptions:
             raise ParameterError(
                 "solver.coarse_steps",
                 self.coarse_steps,
-                "1 with solver.integrator = rk4 (coarse steps are the linear acceleration "
-                "method's)",
+                "1 with solver.integrator = rk4 (coarse steps are taken by the linear "
+                "acceleration integrator; solver.coarse_method chooses their method)",
             )
         check_choice("solver.coarse_method", self.coarse_method, COARSE_METHODS)
         check_real("solver.surface_nodes_per_step", self.surface_nodes_per_step, lower=0.5)

@@ -297,29 +297,34 @@ def test_a_bad_coarse_method_names_the_option():
 
 def test_the_ring_of_events_finds_their_images_one_and_two_sectors_on():
     """``breaks.meets_break`` on its own: the kick's images, an event's first two images
-    and not its third, and a refusal once the ring has lost an event whose images could
-    lie ahead."""
+    and not its third, and a refusal where an event the ring has overwritten could still
+    have images ahead."""
     sector = 1.0
     events = np.zeros(breaks.EVENT_FIELDS * breaks.EVENT_SLOTS)
     kick = 0.0
+    lost = -np.inf
 
-    def meets(count, start, end):
-        return breaks.meets_break(events, count, start, end, kick, sector, 0.0)
+    def meets(count, lost_hi, start, end):
+        return breaks.meets_break(events, count, lost_hi, start, end, kick, sector, 0.0)
 
-    assert meets(0, 2.9, 3.1)  # the kick's third image
-    assert not meets(0, 4.2, 4.4)  # between its images
-    assert not meets(0, 5.9, 6.1)  # past the last one avoided (KICK_LEVELS = 4)
-    count = breaks.record(events, 0, 10.30, 10.31)  # an event between two stored steps
-    assert meets(count, 11.2, 11.305)  # its first image
-    assert meets(count, 12.309, 12.4)  # its second
-    assert not meets(count, 13.2, 13.4)  # its third, smooth enough for RK4
-    assert not meets(count, 11.32, 11.5)
-    # fill the ring with later events; the one at 10.3 is then lost, and a step that
-    # its images could meet is refused although no kept event's image lies there
+    assert meets(0, lost, 2.9, 3.1)  # the kick's third image
+    assert meets(0, lost, 3.9, 4.1)  # its fourth, the last one avoided (KICK_LEVELS = 4)
+    assert not meets(0, lost, 4.2, 4.4)  # between its images
+    assert not meets(0, lost, 4.9, 5.1)  # its fifth
+    count, lost = breaks.record(events, 0, lost, 10.30, 10.31)  # an event between two steps
+    assert meets(count, lost, 11.2, 11.305)  # its first image
+    assert meets(count, lost, 12.309, 12.4)  # its second
+    assert not meets(count, lost, 13.2, 13.4)  # its third, smooth enough for RK4
+    assert not meets(count, lost, 11.32, 11.5)
+    # fill the ring with later events at 20.0 ..; the one at 10.3 is overwritten, and the
+    # largest angle lost is kept: a step its images could still meet is refused
     for k in range(breaks.EVENT_SLOTS):
-        count = breaks.record(events, count, 20.0 + 0.01 * k, 20.0 + 0.01 * k)
-    assert meets(count, 21.5, 21.6)
-    assert not meets(count, 40.5, 40.6)  # beyond every image of every event
+        count, lost = breaks.record(events, count, lost, 20.0 + 0.01 * k, 20.0 + 0.01 * k)
+    assert lost == 10.31
+    assert meets(count, lost, 12.2, 12.35)  # the lost event's second image
+    assert not meets(count, lost, 12.5, 12.6)  # past the lost one's, short of the kept ones'
+    assert meets(count, lost, 21.2, 21.3)  # a kept event's image
+    assert not meets(count, lost, 40.5, 40.6)  # beyond every image of every event
 
 
 @pytest.mark.parametrize(

@@ -28,10 +28,12 @@ branch on the law:
   cutting forces are c d f with f a factor of the law's (one for eq. 2);
 * ``factors(lp, rows, phases, turned, depth)``: (f_t, f_w) over a step that turned
   ``turned`` rad from a depth of cut ``depth``;
-* ``steady_factors(lp, rows, turned, depth)``: (steady, f_t, f_w): whether a step of
-  dt that turns ``turned`` rad from ``depth`` has factors that do not depend on the
-  angle turned (always for eq. 2; for the sawtooth, where every row acts by its mean
-  force), and those factors; the kernel's higher-order coarse steps need it at both ends;
+* ``factors_are_steady(lp, rows, turned, depth)``: whether a step of dt that turns
+  ``turned`` rad from ``depth`` has factors that do not depend on the angle turned
+  (always for eq. 2; for the sawtooth, where every row acts by its mean force); the
+  kernel's higher-order coarse steps need it at every stored step they span, and take
+  the factors from ``factors``. A law that overrides ``factors`` with factors that
+  depend on the angle turned must override this too;
 * ``advance(lp, rows, phases, turned, depth)``: move the law's phases on after an
   accepted step; ``start_phases(lp, rows, phases)``: the phases at t = 0;
 * ``STEP_AVERAGED``: whether the factors depend on the angle turned in the step (the

@@ -64,7 +64,7 @@ L_PEAK = original.N_LAW_PAR  # peak of S_ck, after the constants of eqs. 2-3
 L_RESOLVED = L_PEAK + 1  # steps per chip from which a row's step average is used as it is
 N_LAW_PAR = L_PEAK + 2
 # a longer step than dt is taken only where every row's chips are this much faster than
-# the rate from which it acts by its mean force alone (``steady_factors``)
+# the rate from which it acts by its mean force alone (``factors_are_steady``)
 STEADY_MARGIN = 1.1
 
 
@@ -172,19 +172,17 @@ def _row_parts(integral, value, step_averaged, step_mean):
         return inv_scale * torque, inv_scale * weight
 
     @njit(inline="always", error_model="numpy")
-    def steady_factors(lp, rows, turned, depth):
+    def factors_are_steady(lp, rows, turned, depth):
         """Whether a step of dt that turns ``turned`` rad from a depth of cut ``depth``
-        takes every row's S mean whole, with a margin (``STEADY_MARGIN``), and the
-        factors ``factors`` then returns: (steady, f_t, f_w). Where it holds at both ends
-        of a longer step (``numerics/rk4.py``'s coarse step), the factors are constant
-        over it, and the law is as smooth as eq. 2."""
-        full = lp[L_PEAK] * (0.5 * step_mean(1.0))
-        steady = (
+        takes every row's S mean whole, with a margin (``STEADY_MARGIN``): ``factors``
+        then returns S's mean times the peak, whatever the angle turned. Where this holds
+        at every stored step of a longer step (``numerics/rk4.py``'s coarse step), the
+        factors are constant over it, and the law is as smooth as eq. 2."""
+        return (
             turned > 0.0
             and depth > 0.0
             and lp[L_RESOLVED] * (turned * (1.0 / depth)) * rows[6, 0] >= 2.0 * STEADY_MARGIN
         )
-        return steady, full, full
 
     return types.SimpleNamespace(
         start_phases=start_phases,
@@ -193,7 +191,7 @@ def _row_parts(integral, value, step_averaged, step_mean):
         holding_limits=original.holding_limits,
         cutting_per_depth=original.cutting_per_depth,
         factors=factors,
-        steady_factors=steady_factors,
+        factors_are_steady=factors_are_steady,
         advance=advance,
         STEP_AVERAGED=step_averaged,
     )

@@ -96,9 +96,9 @@ def factors(lp, rows, phases, turned, depth):
 
 
 @njit(inline="always", error_model="numpy")
-def steady_factors(lp, rows, turned, depth):
-    """Eq. 2's factors are constant: (True, 1, 1)."""
-    return True, 1.0, 1.0
+def factors_are_steady(lp, rows, turned, depth):
+    """Eq. 2's factors are constant: always."""
+    return True
 
 
 @njit(inline="always", error_model="numpy")
@@ -120,7 +120,7 @@ PARTS = types.SimpleNamespace(
     holding_limits=holding_limits,
     cutting_per_depth=cutting_per_depth,
     factors=factors,
-    steady_factors=steady_factors,
+    factors_are_steady=factors_are_steady,
     advance=advance,
     STEP_AVERAGED=False,
 )

@@ -17,7 +17,7 @@ The kernel records each event's angle range (the angles at the two stored steps 
 it) in a ring of ``EVENT_SLOTS`` slots, a scratch array its caller allocates
 (``record``), and asks before each coarse step whether the step's angles meet an image
 (``meets_break``). Should the ring have overwritten an event whose images could still lie
-ahead, the step is refused.
+ahead (the largest angle of the overwritten events is kept), the step is refused.
 """
 
 from numba import njit
@@ -29,12 +29,15 @@ EVENT_FIELDS = 2  # each slot: the lower and upper angle of the event [rad]
 
 
 @njit(inline="always", error_model="numpy")
-def record(events, count, angle_before, angle_after):
-    """Record an event between two stored steps at these angles; the new count."""
+def record(events, count, lost_hi, angle_before, angle_after):
+    """Record an event between two stored steps at these angles; (the new count, the
+    largest upper angle of the events the ring has overwritten, ``lost_hi`` before)."""
     slot = EVENT_FIELDS * (count % EVENT_SLOTS)
+    if count >= EVENT_SLOTS:
+        lost_hi = max(lost_hi, events[slot + 1])
     events[slot] = min(angle_before, angle_after)
     events[slot + 1] = max(angle_before, angle_after)
-    return count + 1
+    return count + 1, lost_hi
 
 
 @njit(inline="always", error_model="numpy")
@@ -44,10 +47,11 @@ def changes_sign_class(x_before, x_after):
 
 
 @njit(inline="always", error_model="numpy")
-def meets_break(events, count, angle_start, angle_end, kick_angle, sector, margin):
+def meets_break(events, count, lost_hi, angle_start, angle_end, kick_angle, sector, margin):
     """Whether a step turning from ``angle_start`` to ``angle_end`` (widened by ``margin``
     on each side) meets an image, one to a few blade sectors ``sector`` on, of the kick
-    at ``kick_angle`` or of a recorded event (module docstring)."""
+    at ``kick_angle`` or of a recorded event (module docstring); ``lost_hi`` is the
+    largest angle of an overwritten event (``record``)."""
     lo = min(angle_start, angle_end) - margin
     hi = max(angle_start, angle_end) + margin
     for k in range(1, KICK_LEVELS + 1):
@@ -55,12 +59,9 @@ def meets_break(events, count, angle_start, angle_end, kick_angle, sector, margi
         if lo <= image <= hi:
             return True
     kept = min(count, EVENT_SLOTS)
-    if count > EVENT_SLOTS:
-        # the slot next overwritten holds the oldest event kept; one older was lost, and
-        # the lost one's images lie ahead of it if the oldest's do
-        oldest = EVENT_FIELDS * (count % EVENT_SLOTS)
-        if events[oldest + 1] + EVENT_LEVELS * sector >= lo:
-            return True
+    # an overwritten event's images may lie up to EVENT_LEVELS sectors past its angle
+    if lost_hi + EVENT_LEVELS * sector >= lo:
+        return True
     for slot in range(kept):
         event_lo, event_hi = events[EVENT_FIELDS * slot], events[EVENT_FIELDS * slot + 1]
         for k in range(1, EVENT_LEVELS + 1):

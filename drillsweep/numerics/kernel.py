@@ -141,12 +141,12 @@ def _assemble(law, integrator, depth, coarse_steps=False, coarse_method=None):
     # a step turns: a longer step of the integrator's would change its forces, so it
     # takes none. The higher-order coarse step (rk4.make_coarse) holds the law's factors
     # constant over the step, and is taken only where the law says they are
-    # (steady_factors at both ends): the sawtooth takes it where each of its rows acts by
-    # its mean force. (Without coarse steps their code is not compiled: it costs steps
+    # (factors_are_steady at every stored step): the sawtooth takes it where each of its
+    # rows acts by its mean force. (Without coarse steps their code is not compiled: it costs steps
     # of dt 10 % of their time where it is, with opt[O_COARSE] at 1)
     higher_order = coarse_steps and integrator.COARSE and coarse_method is not None
     coarse_capable = coarse_steps and integrator.COARSE and (higher_order or not law.STEP_AVERAGED)
-    steady_factors = law.steady_factors
+    factors_are_steady = law.factors_are_steady
     meets_break, record_event = breaks.meets_break, breaks.record
     changes_sign_class = breaks.changes_sign_class
     if higher_order:
@@ -253,8 +253,9 @@ def _assemble(law, integrator, depth, coarse_steps=False, coarse_method=None):
         inv_h_coarse = 1.0 / h_coarse
         sector = 2.0 * math.pi / blades
         n_events = 0  # contact events recorded (breaks.record)
+        lost_hi = -math.inf  # the largest angle of an event the ring has overwritten
         # higher-order coarse steps after the run's first contact event too (else only
-        # before it: tests/test_coarse.py shows why that is the default)
+        # before it: docs/model.md says why that is the default)
         after_events = opt[O_COARSE_AFTER_EVENTS] != 0
         i = 0
         while i < n_steps:
@@ -275,8 +276,8 @@ def _assemble(law, integrator, depth, coarse_steps=False, coarse_method=None):
             taken = False  # a higher-order coarse step taken
             stride, t1 = 1, (i + 1) * dt
             if higher_order and attempt:
-                steady, f_tc, f_wc = steady_factors(lp, rows, w0_ * dt, dep[i])
-                if steady:
+                if factors_are_steady(lp, rows, w0_ * dt, dep[i]):
+                    f_tc, f_wc = factors(lp, rows, phases, w0_ * dt, dep[i])
                     t1 = (i + coarse) * dt
                     (
                         u1, v1, p1, w1, d1, j_new, lag, au1, ap1, branches, s0, r0, s1, r1,
@@ -286,14 +287,14 @@ def _assemble(law, integrator, depth, coarse_steps=False, coarse_method=None):
                         a_phi0, j_lag, lower_node, lower_old, f_tc, f_wc,
                     )  # fmt: skip
                     evaluations += 4
-                    steady_end, _, _ = steady_factors(lp, rows, w1 * dt, d1)
+                    steady_end = factors_are_steady(lp, rows, w1 * dt, d1)
                     # not across the images of the kick and of the contact events the
                     # history holds, which would cost RK4 its order (breaks.py): steps of
                     # dt take them
                     taken = (
                         rates_known
                         and not meets_break(
-                            events, n_events, p0_, p1, ang[0], sector, abs(w0_) * dt
+                            events, n_events, lost_hi, p0_, p1, ang[0], sector, abs(w0_) * dt
                         )
                         and steady_end
                         and v1 * v0_ > 0.0
@@ -303,8 +304,9 @@ def _assemble(law, integrator, depth, coarse_steps=False, coarse_method=None):
                     if taken:
                         # the stored steps inside, written as they are checked
                         taken = fill(
-                            par, pos, vel, ang, spd, dep, wob, tob, i, coarse, h_coarse, a_u0,
-                            a_phi0, u1, v1, p1, w1, au1, ap1, s0, r0, s1, r1, d_margin,
+                            par, lp, rows, pos, vel, ang, spd, dep, wob, tob, i, coarse,
+                            h_coarse, a_u0, a_phi0, u1, v1, p1, w1, au1, ap1, s0, r0, s1, r1,
+                            d_margin,
                         )  # fmt: skip
                     if taken:
                         f_t, f_w = f_tc, f_wc
@@ -466,7 +468,7 @@ def _assemble(law, integrator, depth, coarse_steps=False, coarse_method=None):
                         or changes_sign_class(spd[ik - 1], wk)
                     )
                 ):
-                    n_events = record_event(events, n_events, p_prev, pk)
+                    n_events, lost_hi = record_event(events, n_events, lost_hi, p_prev, pk)
                 flags[ik] = flag
                 j_lag, lower_node, lower_old, max_lag = commit_depth(
                     par, surface, p_prev, u_prev, pk, uk, j_new, lag, j_lag, lower_node,

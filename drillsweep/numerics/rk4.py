@@ -8,12 +8,13 @@ history and the stage's state; the law's factors are those of the step's start.
 
 ``make_coarse`` gives the kernel's coarse step of ``solver.coarse_method = rk4``: one
 RK4 step of m stored steps where the motion is smooth (in contact, neither stuck nor
-at rest, clear of every switch, the law's factors constant), whose stored steps inside
-are filled by the quintic Hermite interpolant of the step's ends (positions, velocities
-and accelerations) and whose depth of cut inside is the bit's position minus the cubic
-Hermite interpolant, in time, of the surface the blade meets (``fill``). Both are
-fourth-order accurate or better, so the history that later look-ups read keeps the
-order of the step.
+at rest, clear of every switch, the law's factors steady at every stored step), whose
+stored steps inside are filled by the quintic Hermite interpolant of the step's ends
+(positions, velocities and accelerations) and whose depth of cut inside is the bit's
+position minus the cubic Hermite interpolant, in time, of the surface the blade meets
+(``fill``). Both are fourth-order accurate or better, so in the delay formulation the
+history that later look-ups read keeps the order of the step (the bottom-hole surface
+is linear between its nodes, whose spacing sets the surface formulation's error).
 """
 
 import types
@@ -186,6 +187,7 @@ def make_coarse(law, depth):
     switching = law.switching
     forces = make_forces(law)
     depth_of = depth.depth
+    factors_are_steady = law.factors_are_steady
 
     @njit(inline="always", error_model="numpy")
     def smooth_accelerations(par, lp, t, u, v, phi, w, d, f_t, f_w):
@@ -253,11 +255,11 @@ def make_coarse(law, depth):
         )  # fmt: skip
 
     @njit(inline="always", error_model="numpy")
-    def fill(par, pos, vel, ang, spd, dep, wob, tob, i, stride, h, a_u0, a_phi0, u1, v1, p1, w1, a_u1, a_phi1, s0, r0, s1, r1, d_margin):  # fmt: skip  # noqa: E501
+    def fill(par, lp, rows, pos, vel, ang, spd, dep, wob, tob, i, stride, h, a_u0, a_phi0, u1, v1, p1, w1, a_u1, a_phi1, s0, r0, s1, r1, d_margin):  # fmt: skip  # noqa: E501
         """Write the stored steps i+1 .. i+stride−1 inside a coarse step from its ends
         (module docstring); False, and the step is to be discarded, as soon as one of
-        them leaves the smooth phase: its depth of cut at or below ``d_margin``, or a
-        velocity that changed sign."""
+        them leaves the smooth phase: its depth of cut at or below ``d_margin``, a
+        velocity that changed sign, or the law's factors no longer steady there."""
         dt = par[P_DT]
         n = par[P_BLADES]
         u0, v0, p0, w0 = pos[i], vel[i], ang[i], spd[i]
@@ -269,7 +271,12 @@ def make_coarse(law, depth):
             uk, vk, auk = quintic(axial, s)
             pk, wk, apk = quintic(torsional, s)
             dk = n * uk - cubic(s0, r0, s1, r1, h, s)
-            if not (dk > d_margin and vk * v0 > 0.0 and wk * w0 > 0.0):
+            if not (
+                dk > d_margin
+                and vk * v0 > 0.0
+                and wk * w0 > 0.0
+                and factors_are_steady(lp, rows, wk * dt, dk)
+            ):
                 return False
             ik = i + k
             pos[ik], vel[ik], ang[ik], spd[ik], dep[ik] = uk, vk, pk, wk, dk
