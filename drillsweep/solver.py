@@ -27,9 +27,10 @@ from .validation import ParameterError, check_choice, check_integer, check_real
 
 INTEGRATORS = tuple(numerics_kernel.INTEGRATORS)  # the parts the kernel is assembled from
 DEPTH_FORMULATIONS = tuple(numerics_kernel.FORMULATIONS)
+# the methods of coarse steps (the kernel also takes None for the integrator's own)
+COARSE_METHODS = tuple(method for method in numerics_kernel.COARSE_METHODS if method)
 # the readings of T_f H(U̇) in eq. 8 for a bit at axial rest (numerics/contacts.py)
 REST_TORQUES = ("proportional", "full")
-COARSE_METHODS = ("linear_acceleration", "rk4")  # the methods of coarse steps
 SETTLE_BLOCKS_PER_WINDOW = 100  # check intervals per window at most, with settle_stop
 
 

@@ -72,7 +72,7 @@ if sys.argv[1] == "helpers-first":  # compile the helpers on their own, before t
     from drillsweep.numerics import delay, statistics
     from drillsweep.numerics.layout import N_PAR
     from drillsweep.outputs import N_METRICS
-    delay._hermite(0.1, 0.2, 0.3, 0.4, 0.5, 0.6)
+    delay.hermite(0.1, 0.2, 0.3, 0.4, 0.5, 0.6)
     delay._hermite_slope(0.1, 0.2, 0.3, 0.4, 0.5, 0.6)
     par, history = np.ones(N_PAR), np.ones(11)
     statistics.window_statistics(par, 5, 10, history, history, history, history,

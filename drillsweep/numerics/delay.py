@@ -32,7 +32,9 @@ def history_value(j, positions, velocities, dt, slope, offset):
 
 
 @njit(inline="always", error_model="numpy")
-def _hermite(p0, v0, p1, v1, h, theta):
+def hermite(p0, v0, p1, v1, h, theta):
+    """The cubic Hermite interpolant of values p and rates v at an interval's ends, at
+    the fraction ``theta`` of the interval of length h."""
     t2 = theta * theta
     t3 = t2 * theta
     return (
@@ -124,21 +126,21 @@ def delayed_position(
     if w0 > floor and w1 > floor:
         m0 = span / (h * w0)
         m1 = span / (h * w1)
-        theta = _hermite(0.0, m0, 1.0, m1, 1.0, x)
+        theta = hermite(0.0, m0, 1.0, m1, 1.0, x)
         dtheta = _hermite_slope(0.0, m0, 1.0, m1, 1.0, x) / span
         du = _hermite_slope(u0, uv0, u1, uv1, h, theta) * dtheta
-        return _hermite(u0, uv0, u1, uv1, h, theta), j, theta, du, dtheta, j < i
+        return hermite(u0, uv0, u1, uv1, h, theta), j, theta, du, dtheta, j < i
     # otherwise (a stop or a reversal inside the interval): Newton on Φ's Hermite cubic
     theta = x
     for _ in range(8):
         slope = _hermite_slope(a0, w0, a1, w1, h, theta)
         if slope <= 0.0:
             break
-        step = (_hermite(a0, w0, a1, w1, h, theta) - target_angle) / slope
+        step = (hermite(a0, w0, a1, w1, h, theta) - target_angle) / slope
         theta = min(max(theta - step, 0.0), 1.0)
         if abs(step) < 1e-10:  # quadratic convergence: the next step would be ~1e-20
             break
-    return _hermite(u0, uv0, u1, uv1, h, theta), j, theta, 0.0, 0.0, False
+    return hermite(u0, uv0, u1, uv1, h, theta), j, theta, 0.0, 0.0, False
 
 
 @njit(inline="always", error_model="numpy")

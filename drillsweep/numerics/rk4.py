@@ -22,6 +22,7 @@ import types
 from numba import njit
 
 from .contacts import make_forces
+from .delay import hermite
 from .layout import P_BLADES, P_DT
 from .linear_acceleration import within
 from .motion import accelerations, reactions
@@ -167,20 +168,6 @@ def quintic(coefficients, s):
     return x, v, a
 
 
-@njit(inline="always", error_model="numpy")
-def cubic(y0, r0, y1, r1, h, s):
-    """The cubic Hermite interpolant of values y and rates r at a step's ends, at the
-    fraction ``s`` of the step of length h."""
-    s2 = s * s
-    s3 = s2 * s
-    return (
-        (2.0 * s3 - 3.0 * s2 + 1.0) * y0
-        + (s3 - 2.0 * s2 + s) * h * r0
-        + (3.0 * s2 - 2.0 * s3) * y1
-        + (s3 - s2) * h * r1
-    )
-
-
 def make_coarse(law, depth):
     """The coarse RK4 step and its fill for the law's and the formulation's kernel
     functions (module docstring)."""
@@ -270,7 +257,7 @@ def make_coarse(law, depth):
             s = k * inv_stride
             uk, vk, auk = quintic(axial, s)
             pk, wk, apk = quintic(torsional, s)
-            dk = n * uk - cubic(s0, r0, s1, r1, h, s)
+            dk = n * uk - hermite(s0, r0, s1, r1, h, s)
             if not (
                 dk > d_margin
                 and vk * v0 > 0.0
