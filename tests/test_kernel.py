@@ -725,3 +725,44 @@ def test_run_many_checks_every_point_before_the_first_run(omega0, nu, field):
         simulator.run_many(np.array(omega0), np.array(nu))
     assert raised.value.field == field
     assert simulator.kernel_seconds == 0.0  # nothing ran
+
+
+def test_the_surfaces_exact_moves_give_the_look_ups_they_replace():
+    # the implicit step moves the look-up of a step-averaged law along its derivative
+    # instead of repeating it; the surface formulation (EXACT_MOVE) takes the move at
+    # any size within a piece. The same kernel with the moves limited as for the delay
+    # repeats every larger look-up: over the first 3 s of a stick-slip cell of the
+    # improved law (its rows' chips slow, so the factors move in most steps) the two runs
+    # differ, so the moves were taken, and by rounding only, contact events and all
+    import types
+
+    from numba import njit
+
+    from drillsweep.numerics import kernel, linear_acceleration, surface
+    from drillsweep.numerics.statistics import CONTRACT
+    from drillsweep.solver import Simulator
+
+    law = ImprovedLaw()
+    names = ("NAME", "start", "depth", "same_piece", "commit")
+    limited = types.SimpleNamespace(
+        **{name: getattr(surface, name) for name in names}, EXACT_MOVE=False
+    )
+    options = SolverOptions(duration=3.0, window=1.0, early_stop=False)
+    exact, repeated = Simulator(law=law, options=options), Simulator(law=law, options=options)
+    step = linear_acceleration.make(law.parts, limited)
+    repeated._kernel = njit(error_model="numpy", _nrt=False, fastmath=CONTRACT)(
+        kernel._assemble(law.parts, step, limited)
+    )
+    point = (0.6156, 1.4166)
+    runs = []
+    for simulator in (exact, repeated):
+        simulator.run(*point)
+        runs.append(simulator.trajectory())
+    events = runs[0].stuck.values | runs[0].resting.values | runs[0].off_bottom.values
+    assert events.mean() > 0.1  # the moves are taken through contact events
+    differs = False
+    for name in ("rotation_speed", "axial_velocity", "depth_of_cut", "bit_angle"):
+        a, b = runs[0][name].values, runs[1][name].values
+        differs |= not np.array_equal(a, b)
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-10 * np.max(np.abs(a)))
+    assert differs

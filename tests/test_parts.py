@@ -241,8 +241,9 @@ def test_surface_is_a_line_between_nodes_with_the_slope_it_returns():
         assert moved == pytest.approx(s + slope * inside, rel=1e-12, abs=1e-18)
 
 
-@pytest.mark.parametrize("formulation", [delay, surface])
-def test_the_kernels_depth_of_cut_moves_with_the_angle_as_its_derivatives_say(formulation):
+def _depth_case(formulation):
+    """A formulation's depth of cut on ``_history`` and a rough surface: (depth_of(u1, phi1)
+    one step after the last stored step, par, the candidate (u1, phi1) there)."""
     pos, vel, ang, spd, dt, omega, v = _history()
     m, blades = 400, 4
     sector = 2 * math.pi / blades
@@ -266,7 +267,13 @@ def test_the_kernels_depth_of_cut_moves_with_the_angle_as_its_derivatives_say(fo
             i - 80, *nodes,
         )  # fmt: skip
 
-    u1, phi1 = pos[i] + dt * vel[i], ang[i] + dt * spd[i] + 1e-6
+    return depth_of, par, (pos[i] + dt * vel[i], ang[i] + dt * spd[i] + 1e-6)
+
+
+@pytest.mark.parametrize("formulation", [delay, surface])
+def test_the_kernels_depth_of_cut_moves_with_the_angle_as_its_derivatives_say(formulation):
+    depth_of, par, (u1, phi1) = _depth_case(formulation)
+    blades = par[layout.P_BLADES]
     d, j, lag, dd, dlag, key = depth_of(u1, phi1)
     assert dd != 0.0
     for shift, du in [(1e-8, 0.0), (-3e-8, 2e-10)]:
@@ -282,6 +289,24 @@ def test_the_kernels_depth_of_cut_moves_with_the_angle_as_its_derivatives_say(fo
             layout.P_NODES_PER_RAD
         ]
         assert not formulation.same_piece(par, step_over, key)
+
+
+@pytest.mark.parametrize("formulation", [delay, surface])
+def test_a_formulation_calls_its_moves_exact_only_where_they_are(formulation):
+    # EXACT_MOVE lets the implicit step move a look-up along its derivative by any
+    # amount within its piece (linear_acceleration.py). The surface is a line between
+    # two nodes, so a move across most of a node spacing gives the look-up there to
+    # rounding; the delay's interpolants are curved, and the same move errs at second
+    # order, far above rounding
+    depth_of, par, (u1, phi1) = _depth_case(formulation)
+    spacing = par[layout.P_NODE_SPACING]
+    start = (math.floor(phi1 / spacing) + 0.05) * spacing  # near a piece's left end
+    d, _, _, dd, _, key = depth_of(u1, start)
+    shift = 0.9 * spacing
+    assert formulation.same_piece(par, start + shift, key)
+    error = abs(d + dd * shift - depth_of(u1, start + shift)[0])
+    exact = error <= 1e-12 * abs(d)
+    assert exact == formulation.EXACT_MOVE, (error, d)
 
 
 def test_a_bit_stopped_inside_a_step_rests_by_the_balance_where_it_stopped():

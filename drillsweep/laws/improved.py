@@ -112,6 +112,29 @@ def unity_value(progress):
     return 1.0
 
 
+@njit(inline="always", error_model="numpy")
+def _row_sums(rows, torque_row, weight_row, phases):
+    """(Σ_k rows[torque_row, k] phases[1, k], Σ_k rows[weight_row, k] phases[1, k]).
+
+    Each sum is carried in two parts, the even rows' and the odd rows', added at the end:
+    the factors are on the step's chain of dependent operations (its predicted angle ->
+    the factors -> its accelerations), and two parts halve the additions that wait for
+    one another (with the default 6 rows, 3 and an addition instead of 6). This changes
+    the sums by rounding only.
+    """
+    n_rows = rows.shape[1]
+    torque_even, torque_odd, weight_even, weight_odd = 0.0, 0.0, 0.0, 0.0
+    for k in range(0, n_rows - 1, 2):
+        torque_even += rows[torque_row, k] * phases[1, k]
+        weight_even += rows[weight_row, k] * phases[1, k]
+        torque_odd += rows[torque_row, k + 1] * phases[1, k + 1]
+        weight_odd += rows[weight_row, k + 1] * phases[1, k + 1]
+    if n_rows % 2:
+        torque_even += rows[torque_row, n_rows - 1] * phases[1, n_rows - 1]
+        weight_even += rows[weight_row, n_rows - 1] * phases[1, n_rows - 1]
+    return torque_even + torque_odd, weight_even + weight_odd
+
+
 def _row_parts(integral, value, step_averaged, step_mean):
     """The kernel functions of the rows for a sawtooth shape (integral and value of S)."""
 
@@ -132,7 +155,7 @@ def _row_parts(integral, value, step_averaged, step_mean):
         The torque factor Σ_k rows[0, k] · mean_k is therefore
         (d / turned) · Σ_k rows[4, k] · (2 × integral_k): one reciprocal for all rows.
         The integrals are computed in a loop of their own, with no sum carried from row
-        to row, and the sums follow in row order; split so, the step measured 5-8 %
+        to row, and the sums follow (``_row_sums``); split so, the step measured 5-8 %
         faster than with the sums inside the rows' loop. Where every row takes S's mean
         whole (R A_k ≥ 2 for all k: every step of a cell that does not come near stick,
         at the default chip cutoff), the factors are that mean times the peak, taken
@@ -143,11 +166,9 @@ def _row_parts(integral, value, step_averaged, step_mean):
         n_rows = rows.shape[1]
         scale = turned * (1.0 / depth)
         if not (turned > 0.0 and depth > 0.0 and scale * rows[6, 0] > 1e-12):
-            torque = 0.0
-            weight = 0.0
             for k in range(n_rows):
-                torque += rows[0, k] * value(phases[0, k])
-                weight += rows[1, k] * value(phases[0, k])
+                phases[1, k] = value(phases[0, k])
+            torque, weight = _row_sums(rows, 0, 1, phases)
             return peak * torque, peak * weight
         if resolved * scale * rows[6, 0] >= 2.0:
             # every row, the slowest too (rows[6]), advances 2 / R chips or more: each
@@ -163,11 +184,7 @@ def _row_parts(integral, value, step_averaged, step_mean):
             exact = integral(phases[0, k], chips)
             blend = min(max(resolved * chips - 1.0, 0.0), 1.0)
             phases[1, k] = exact + blend * (step_mean(chips) - exact)
-        torque = 0.0
-        weight = 0.0
-        for k in range(n_rows):
-            torque += rows[4, k] * phases[1, k]
-            weight += rows[5, k] * phases[1, k]
+        torque, weight = _row_sums(rows, 4, 5, phases)
         inv_scale = peak * (depth / turned)
         return inv_scale * torque, inv_scale * weight
 

@@ -11,7 +11,8 @@ previous lag and returns the crossing nearest to it.
 The interface of a depth-of-cut formulation (``surface.py`` has the same):
 ``start(par, surface)`` → (lag index, lower node, lower value); ``depth(...)`` → (d, lag
 index, t_n, ∂d/∂Φ, ∂t_n/∂Φ, key); ``same_piece(par, phi, key)``; ``commit(...)`` after an
-accepted step. All are numba functions inlined into the kernel.
+accepted step. All are numba functions inlined into the kernel. ``EXACT_MOVE`` says
+whether a look-up moved along its derivatives to an angle of the same piece is exact.
 """
 
 import math
@@ -21,6 +22,9 @@ from numba import njit
 from .layout import P_BLADES, P_DT, P_OMEGA0, P_PHI0, P_V0
 
 NAME = "delay"
+# a look-up moved along its derivatives errs at second order in the move (the
+# interpolants are curved): the step moves it only a little (``linear_acceleration.py``)
+EXACT_MOVE = False
 
 
 @njit(inline="always", error_model="numpy")

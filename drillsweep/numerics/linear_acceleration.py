@@ -87,7 +87,7 @@ def make(law, depth):
     forces = make_forces(law)
     cutting_per_depth = law.cutting_per_depth
     step_averaged = law.STEP_AVERAGED
-    depth_of, same_piece = depth.depth, depth.same_piece
+    depth_of, same_piece, exact_move = depth.depth, depth.same_piece, depth.EXACT_MOVE
 
     @njit(inline="always", error_model="numpy")
     def setup(par, lp):
@@ -122,7 +122,9 @@ def make(law, depth):
         # move is within the iteration tolerance (relative to the stationary depth of
         # cut): its error, of second order in a move that small, is then far below what
         # the iteration accepts, which its convergence test could not see; a larger move
-        # repeats the look-up
+        # repeats the look-up. A formulation whose moves are exact within a piece
+        # (``EXACT_MOVE``: the surface, linear between its nodes) has no such error, and
+        # takes the move at any size
         d0 = 2.0 * math.pi * par[P_V0] / par[P_OMEGA0]
         move_limit = tol * d0
         return (
@@ -251,7 +253,7 @@ def make(law, depth):
                 predicted
                 and iteration == 0
                 and not resolved_again
-                and abs(dd_a * shift) <= move_limit
+                and (exact_move or abs(dd_a * shift) <= move_limit)
                 and same_piece(par, p1, key_a)
             ):
                 d1 = d_a + n * (u1 - u1_a) + dd_a * shift

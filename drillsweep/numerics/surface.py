@@ -8,7 +8,8 @@ minus the surface at its current angle, which stays correct through stick (the s
 does not move), backward rotation (the blade meets its own cut) and bit-bounce (the
 surface remembers the deepest pass, not the last one).
 
-The interface is that of ``delay.py``: ``start``, ``depth``, ``same_piece``, ``commit``.
+The interface is that of ``delay.py``: ``start``, ``depth``, ``same_piece``, ``commit``,
+``EXACT_MOVE``.
 """
 
 import math
@@ -19,6 +20,10 @@ from numba import njit
 from .layout import P_BLADES, P_NODE_SPACING, P_NODES_PER_RAD, P_OMEGA0, P_PHI0, P_V0
 
 NAME = "surface"
+# the depth of cut is linear in the bit angle between two nodes (``surface_at``), so a
+# look-up moved along its derivative to another angle between the same nodes
+# (``same_piece``) is the look-up at that angle, to rounding, however far it moves
+EXACT_MOVE = True
 NO_NODE = -(2**62)  # lower_node after backward motion: every node holds what the blade sees
 
 
