@@ -301,7 +301,7 @@ class Simulator:
         self.options = options or SolverOptions()
         n = self.options.n_steps + 1
         self._law_par, self._rows = self.law.kernel_parameters(self.drillstring, self.options.dt)
-        self._phases = np.zeros((2, self._rows.shape[1]))  # phases, scratch
+        self._phases = np.zeros((3, self._rows.shape[1]))  # phases, scratch, pending advance
         self._pos, self._vel, self._ang, self._spd, self._dep, self._wob, self._tob = (
             np.empty(n) for _ in range(7)
         )

@@ -52,7 +52,7 @@ def _chip_by_chip_mean(start, advance):
 @pytest.mark.parametrize("peak", [1.0, 2.0])
 def test_step_averaged_sawtooth_matches_a_sampled_average(turned, depth, peak):
     rng = np.random.default_rng(7)
-    phases = np.zeros((2, ROWS.shape[1]))
+    phases = np.zeros((3, ROWS.shape[1]))
     phases[0] = rng.random(ROWS.shape[1])
     torque, weight = cutting_factors(phases, turned, depth, peak)
     advances = turned / depth * ROWS[3]
@@ -68,7 +68,7 @@ def test_rows_whose_chips_take_few_steps_are_blended_into_their_mean(resolved):
     # least `resolved` steps per chip keeps its exact step mean, one with half that
     # many or fewer takes S's mean 1/2, and those between a linear blend in chips/step
     rng = np.random.default_rng(11)
-    phases = np.zeros((2, ROWS.shape[1]))
+    phases = np.zeros((3, ROWS.shape[1]))
     phases[0] = rng.random(ROWS.shape[1])
     depth = 2e-4
     advances = np.geomspace(1 / 60, 2.0, ROWS.shape[1])
@@ -97,7 +97,7 @@ def test_rows_breaking_chips_faster_than_the_cutoff_act_by_their_mean_at_any_ste
     # rate f and the cutoff f_c, the same at every step (as long as the step's own guard,
     # resolved_chip_steps, is weaker): the model does not change as the step shrinks
     rng = np.random.default_rng(5)
-    phases = np.zeros((2, ROWS.shape[1]))
+    phases = np.zeros((3, ROWS.shape[1]))
     phases[0] = rng.random(ROWS.shape[1])
     speed, depth = 10.0, 2e-4
     rates = speed / depth * ROWS[3]  # chips per second, row by row
@@ -113,7 +113,7 @@ def test_rows_breaking_chips_faster_than_the_cutoff_act_by_their_mean_at_any_ste
 
 
 def test_a_step_that_does_not_turn_forward_takes_the_sawtooth_at_its_start():
-    phases = np.zeros((2, ROWS.shape[1]))
+    phases = np.zeros((3, ROWS.shape[1]))
     phases[0] = np.linspace(0.1, 0.9, ROWS.shape[1])
     for turned, depth in [(-0.01, 2e-4), (0.0, 2e-4), (0.01, -1e-5)]:
         torque, weight = cutting_factors(phases, turned, depth, 1.0)
@@ -136,7 +136,7 @@ def test_rows_that_all_take_their_mean_give_the_peak_times_the_mean_exactly(peak
     resolved, depth = 16.0, 2e-4
     threshold = 2.0 / resolved * depth / ROWS[6, 0]  # the angle at which R A = 2
     for turned in threshold * np.concatenate([[1.0], 1.0 + rng.random(50) * 20.0]):
-        phases = np.zeros((2, ROWS.shape[1]))
+        phases = np.zeros((3, ROWS.shape[1]))
         phases[0] = rng.random(ROWS.shape[1])
         assert cutting_factors(phases, turned, depth, peak, parts, resolved) == (
             peak * mean, peak * mean)  # fmt: skip
@@ -152,7 +152,7 @@ def test_rows_that_all_take_their_mean_give_the_peak_times_the_mean_exactly(peak
 @pytest.mark.parametrize(("turned", "depth"), [(0.02, 2e-4), (3e-3, 5e-5), (-0.01, 2e-4)])
 def test_a_unit_sawtooth_goes_through_the_rows_and_gives_one(turned, depth):
     rng = np.random.default_rng(3)
-    phases = np.zeros((2, ROWS.shape[1]))
+    phases = np.zeros((3, ROWS.shape[1]))
     phases[0] = rng.random(ROWS.shape[1])
     torque, weight = cutting_factors(phases, turned, depth, 1.0, improved.UNITY_PARTS)
     assert torque == pytest.approx(1.0, rel=1e-14) and weight == pytest.approx(1.0, rel=1e-14)
@@ -171,13 +171,42 @@ def test_row_weights_sum_to_one_and_phases_advance_by_whole_chips():
     with pytest.raises(ValueError, match="torque weights sum to 0.96"):
         AnnularRows().row_tables(DrillString())
     assert np.all(ROWS[6] == ROWS[3].min())
-    phases = np.zeros((2, ROWS.shape[1]))
+    phases = np.zeros((3, ROWS.shape[1]))
     phases[0] = 0.25
     turned, depth = 0.02, 2e-4
-    improved.advance(np.zeros(improved.N_LAW_PAR), ROWS, phases, turned, depth)
-    expected = np.mod(0.25 + turned / depth * ROWS[3], 1.0)
+    for _ in range(3):  # kept as a pending advance, moved on where they are read
+        improved.advance(np.zeros(improved.N_LAW_PAR), ROWS, phases, turned, depth)
+    assert np.all(phases[0] == 0.25) and phases[2, 0] == pytest.approx(3 * turned / depth)
+    improved.settle(ROWS, phases)
+    expected = np.mod(0.25 + 3 * turned / depth * ROWS[3], 1.0)
     assert np.allclose(phases[0], expected, rtol=0, atol=1e-12)
-    assert np.all((phases[0] >= 0) & (phases[0] < 1))
+    assert np.all((phases[0] >= 0) & (phases[0] < 1)) and phases[2, 0] == 0.0
+
+
+def test_the_rows_factors_read_their_phases_moved_on_by_the_pending_advance():
+    # the improved law keeps the steps' advance pending while every row acts by its mean
+    # and moves the phases on where a row does not (``settle``, from ``factors``) or
+    # once the advance reaches PENDING_CHIPS: the factors are those of phases advanced
+    # row by row at every step, and the phases stay within a chip
+    lp = np.zeros(improved.N_LAW_PAR)
+    lp[improved.L_PEAK], lp[improved.L_RESOLVED] = 1.0, 62.5
+    eager = np.zeros((3, ROWS.shape[1]))
+    eager[0] = np.linspace(0.1, 0.9, ROWS.shape[1])
+    lazy = eager.copy()
+    turned, depth = 0.01, 2e-4
+    steps = int(2 * improved.PENDING_CHIPS / (turned / depth * ROWS[6, 0])) + 7
+    settled = 0
+    for _ in range(steps):
+        improved.advance(lp, ROWS, lazy, turned, depth)
+        settled += lazy[2, 0] == 0.0
+        x = eager[0] + turned / depth * ROWS[3]
+        eager[0] = x - np.floor(x)
+    assert settled >= 2 and lazy[2, 0] > 0.0  # moved on by the bound, and now pending
+    slow = 1e-4  # a step that turns this little: no row acts by its mean
+    lazy_factors = improved.SAWTOOTH_PARTS.factors(lp, ROWS, lazy, slow, depth)
+    eager_factors = improved.SAWTOOTH_PARTS.factors(lp, ROWS, eager, slow, depth)
+    np.testing.assert_allclose(lazy[0], eager[0], rtol=0, atol=1e-11)
+    np.testing.assert_allclose(lazy_factors, eager_factors, rtol=1e-9)
 
 
 def _history(n=400, dt=1e-3):

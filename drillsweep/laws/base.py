@@ -35,7 +35,9 @@ branch on the law:
   the factors from ``factors``. A law that overrides ``factors`` with factors that
   depend on the angle turned must override this too;
 * ``advance(lp, rows, phases, turned, depth)``: move the law's phases on after an
-  accepted step; ``start_phases(lp, rows, phases)``: the phases at t = 0;
+  accepted step; ``start_phases(lp, rows, phases)``: the phases at t = 0 (``phases``
+  is a float array of shape (3, K) that the kernel's caller allocates and the law's
+  functions alone read: the improved law's row phases, scratch and pending advance);
 * ``STEP_AVERAGED``: whether the factors depend on the angle turned in the step (the
   implicit step then predicts it before the look-up, see ``linear_acceleration.py``).
 """

@@ -142,8 +142,9 @@ def _row_parts(integral, value, step_averaged, step_mean):
     def factors(lp, rows, phases, turned, depth):
         """Row-averaged factors (torque, weight) over a step that turned ``turned`` rad.
 
-        ``phases`` (2, K): row 0 holds each cutter row's phase at the start of the step,
-        in [0, 1); row 1 is scratch space for the rows' integrals. A step that turns
+        ``phases`` (3, K): row 0 holds each cutter row's phase at the start of the step,
+        in [0, 1), once ``settle`` has moved it on by the advance ``advance`` keeps in
+        ``phases[2, 0]``; row 1 is scratch space for the rows' integrals. A step that turns
         backward or is out of contact advances no row, and so does a step whose advance
         is below 1e-12 chips in some row (the factor is then S at the start).
 
@@ -166,6 +167,7 @@ def _row_parts(integral, value, step_averaged, step_mean):
         n_rows = rows.shape[1]
         scale = turned * (1.0 / depth)
         if not (turned > 0.0 and depth > 0.0 and scale * rows[6, 0] > 1e-12):
+            settle(rows, phases)
             for k in range(n_rows):
                 phases[1, k] = value(phases[0, k])
             torque, weight = _row_sums(rows, 0, 1, phases)
@@ -179,6 +181,7 @@ def _row_parts(integral, value, step_averaged, step_mean):
             # the factors -> its accelerations) without the rows' loop and sums
             full = peak * (0.5 * step_mean(1.0))
             return full, full
+        settle(rows, phases)
         for k in range(n_rows):
             chips = scale * rows[3, k]
             exact = integral(phases[0, k], chips)
@@ -223,17 +226,44 @@ def start_phases(lp, rows, phases):
     """
     for k in range(rows.shape[1]):
         phases[0, k] = 0.5
+    phases[2, 0] = 0.0
+
+
+# the chips of the slowest row after which ``advance`` moves the rows' phases on (the
+# advance waits in ``phases[2, 0]`` until then): the fastest row breaks 11 times as many
+# chips with the default 6 rows, so a phase keeps about 1e-13 of a chip
+PENDING_CHIPS = 100.0
 
 
 @njit(inline="always", error_model="numpy")
 def advance(lp, rows, phases, turned, depth):
-    """Move each row's phase (``phases[0]``) on by the angle turned forward in an accepted step."""
+    """Move the rows' phases on by the angle turned forward in an accepted step.
+
+    Row k advances by (turned / depth) · rows[3, k] chips: the sum over the steps of
+    turned / depth is kept in ``phases[2, 0]``, and the phases (``phases[0]``) are moved
+    on by it (``settle``) only where they are read, by ``factors`` where a row does not
+    act by its mean, or once it reaches ``PENDING_CHIPS`` of the slowest row. Where
+    every row acts by its mean (most of a map's steps) a step then adds one number
+    instead of moving every row's phase; the phases differ from the row-by-row
+    advance by rounding.
+    """
     if turned <= 0.0 or depth <= 0.0:
         return
-    scale = turned * (1.0 / depth)
-    for k in range(rows.shape[1]):
-        x = phases[0, k] + scale * rows[3, k]
-        phases[0, k] = x - np.floor(x)
+    pending = phases[2, 0] + turned * (1.0 / depth)
+    phases[2, 0] = pending
+    if pending * rows[6, 0] > PENDING_CHIPS:
+        settle(rows, phases)
+
+
+@njit(inline="always", error_model="numpy")
+def settle(rows, phases):
+    """Move each row's phase (``phases[0]``) on by the advance ``advance`` kept."""
+    pending = phases[2, 0]
+    if pending != 0.0:
+        for k in range(rows.shape[1]):
+            x = phases[0, k] + pending * rows[3, k]
+            phases[0, k] = x - np.floor(x)
+        phases[2, 0] = 0.0
 
 
 # the sawtooth's factors depend on the angle turned in the step, so the implicit step

@@ -179,7 +179,7 @@ def _assemble(law, integrator, depth, coarse_steps=False, coarse_method=None):
 
         Arrays (float64 unless stated): ``par`` (layout.N_PAR,), ``opt`` int64
         (layout.N_OPT,), ``lp`` the law's constants, ``rows`` (7, K) its row table,
-        ``phases`` (2, K) its phases, ``pos``/``vel``/``ang``/``spd``/``dep``/``wob``/``tob``
+        ``phases`` (3, K) its phases, ``pos``/``vel``/``ang``/``spd``/``dep``/``wob``/``tob``
         (n_steps+1,) U, U̇, Φ, Φ̇, d, W, T, ``flags`` int8 (n_steps+1,), ``surface`` (M,),
         ``blocks`` (n_steps // check interval + 1, N_BLOCK) scratch of the settled-motion
         stop, ``events`` (breaks.EVENT_FIELDS × breaks.EVENT_SLOTS,) scratch of the
