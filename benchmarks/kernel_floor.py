@@ -10,7 +10,10 @@ overlap them, which no solver of the equation can do. That independent loop is t
 too and reported as ``floor_independent_ns_per_step``. The improved law's state is
 larger, by one sawtooth phase per cutter row; a second floor also moves those phases on
 by the angle turned each step (``floor_with_row_phases_ns_per_step``), and the improved
-law is reported against both. The ratio kernel / floor is what the benchmark reports;
+law is reported against both. (The kernel itself now keeps that advance pending and
+moves the phases on only where they are read, so the second floor does more per step
+than the kernel's state asks; ``ratio_to_floor``, against the first, is unaffected.)
+The ratio kernel / floor is what the benchmark reports;
 absolute times vary with the machine.
 
 Every regime. The kernel is timed for both laws and both depth-of-cut formulations at

@@ -184,29 +184,36 @@ def test_row_weights_sum_to_one_and_phases_advance_by_whole_chips():
 
 
 def test_the_rows_factors_read_their_phases_moved_on_by_the_pending_advance():
-    # the improved law keeps the steps' advance pending while every row acts by its mean
-    # and moves the phases on where a row does not (``settle``, from ``factors``) or
-    # once the advance reaches PENDING_CHIPS: the factors are those of phases advanced
-    # row by row at every step, and the phases stay within a chip
+    # the improved law keeps the steps' advance pending and moves the phases on where
+    # ``factors`` reads them (``settle``: in its branch for a step that does not turn
+    # forward, and in the rows' loop) or once the advance reaches PENDING_CHIPS: the
+    # factors are those of phases advanced row by row at every step, and the phases stay
+    # within a chip
+    rng = np.random.default_rng(7)
     lp = np.zeros(improved.N_LAW_PAR)
     lp[improved.L_PEAK], lp[improved.L_RESOLVED] = 1.0, 62.5
-    eager = np.zeros((3, ROWS.shape[1]))
-    eager[0] = np.linspace(0.1, 0.9, ROWS.shape[1])
-    lazy = eager.copy()
-    turned, depth = 0.01, 2e-4
-    steps = int(2 * improved.PENDING_CHIPS / (turned / depth * ROWS[6, 0])) + 7
-    settled = 0
-    for _ in range(steps):
-        improved.advance(lp, ROWS, lazy, turned, depth)
-        settled += lazy[2, 0] == 0.0
-        x = eager[0] + turned / depth * ROWS[3]
-        eager[0] = x - np.floor(x)
-    assert settled >= 2 and lazy[2, 0] > 0.0  # moved on by the bound, and now pending
-    slow = 1e-4  # a step that turns this little: no row acts by its mean
-    lazy_factors = improved.SAWTOOTH_PARTS.factors(lp, ROWS, lazy, slow, depth)
-    eager_factors = improved.SAWTOOTH_PARTS.factors(lp, ROWS, eager, slow, depth)
-    np.testing.assert_allclose(lazy[0], eager[0], rtol=0, atol=1e-11)
-    np.testing.assert_allclose(lazy_factors, eager_factors, rtol=1e-9)
+    start = np.zeros((3, ROWS.shape[1]))
+    start[0] = np.linspace(0.1, 0.9, ROWS.shape[1])
+    depth = 2e-4
+    turns = rng.uniform(0.5, 1.5, 400) * 0.01  # steps of varying length, as in a run
+    assert np.sum(turns) / depth * ROWS[6, 0] > 2 * improved.PENDING_CHIPS
+    # (angle turned, depth) of the step whose factors read the phases: no forward turn
+    # (the factors are S at the phases), and a slow one (no row acts by its mean)
+    for turned, read_depth in [(0.0, depth), (-1e-6, depth), (1e-4, depth)]:
+        lazy, eager = start.copy(), start.copy()
+        settled = 0
+        for turn in turns:
+            improved.advance(lp, ROWS, lazy, turn, depth)
+            settled += lazy[2, 0] == 0.0
+            x = eager[0] + turn / depth * ROWS[3]
+            eager[0] = x - np.floor(x)
+        assert settled >= 2 and lazy[2, 0] > 0.0  # moved on by the bound, and now pending
+        lazy_factors = improved.SAWTOOTH_PARTS.factors(lp, ROWS, lazy, turned, read_depth)
+        eager_factors = improved.SAWTOOTH_PARTS.factors(lp, ROWS, eager, turned, read_depth)
+        assert lazy[2, 0] == 0.0  # the factors moved the phases on before reading them
+        gap = np.abs(lazy[0] - eager[0])
+        np.testing.assert_array_less(np.minimum(gap, 1.0 - gap), 1e-11)  # phases mod 1
+        np.testing.assert_allclose(lazy_factors, eager_factors, rtol=1e-9)
 
 
 def _history(n=400, dt=1e-3):

@@ -144,9 +144,10 @@ def _row_parts(integral, value, step_averaged, step_mean):
 
         ``phases`` (3, K): row 0 holds each cutter row's phase at the start of the step,
         in [0, 1), once ``settle`` has moved it on by the advance ``advance`` keeps in
-        ``phases[2, 0]``; row 1 is scratch space for the rows' integrals. A step that turns
-        backward or is out of contact advances no row, and so does a step whose advance
-        is below 1e-12 chips in some row (the factor is then S at the start).
+        ``phases[2, 0]``; row 1 is scratch space for the rows' integrals (or their S).
+        A step that turns backward or is out of contact advances no row, and so does a
+        step whose advance is below 1e-12 chips in some row (the factor is then S at the
+        start).
 
         Row k advances by A_k = (turned / d) · rows[3, k] chips, and its mean S is its
         integral divided by A_k. A row contributes a blend of that mean and S's mean over
@@ -230,8 +231,11 @@ def start_phases(lp, rows, phases):
 
 
 # the chips of the slowest row after which ``advance`` moves the rows' phases on (the
-# advance waits in ``phases[2, 0]`` until then): the fastest row breaks 11 times as many
-# chips with the default 6 rows, so a phase keeps about 1e-13 of a chip
+# advance waits in ``phases[2, 0]`` until then). The rounding of that sum and of each
+# move grows with the run: with the default 6 rows (the fastest breaking 11 times as
+# many chips) a phase was off by about 1e-12 of a chip after 2 000 steps and 4e-12
+# after 20 000 in a check against 80-bit arithmetic, where the advance of every row at
+# every step stayed within 1e-13; either is far below anything the step resolves
 PENDING_CHIPS = 100.0
 
 
