@@ -36,7 +36,7 @@ METRICS = (
     Metric("depth_of_cut_mean", "m", "mean depth of cut per revolution", map_variable=True),
     Metric("stick_fraction", "1", "time fraction in torsional stick", map_variable=True),
     Metric("rest_fraction", "1", "time fraction axially at rest", map_variable=True),
-    Metric("loose_fraction", "1", "time fraction out of contact (d <= 0)"),
+    Metric("loose_fraction", "1", "time fraction out of contact (d < 0, or d = 0 not at rest)"),
     Metric("stick_events", "1", "number of entries into torsional stick"),
     Metric("bounce_events", "1", "number of losses of contact"),
     Metric(
@@ -93,7 +93,10 @@ HALF_RANGES = (
 )
 # map variables under another name than their metric: map name -> (metric, long name)
 RENAMED = {
-    "bounce_fraction": ("loose_fraction", "time fraction out of contact (d <= 0)"),
+    "bounce_fraction": (
+        "loose_fraction",
+        "time fraction out of contact (d < 0, or d = 0 not at rest)",
+    ),
     "residual_deviation": (
         "deviation_second_half",
         "max relative deviation from stationary drilling, second half of the window",

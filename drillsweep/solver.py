@@ -500,7 +500,7 @@ class Simulator:
         for name, flag, long in (
             ("stuck", layout.F_STICK, "bit torsionally stuck"),
             ("resting", layout.F_REST, "bit axially at rest"),
-            ("off_bottom", layout.F_LOOSE, "bit out of contact (d <= 0)"),
+            ("off_bottom", layout.F_LOOSE, "bit out of contact (d < 0, or d = 0 not at rest)"),
         ):
             data[name] = ("time", ((flags & flag) > 0)[::every], {"units": "1", "long_name": long})
         return xr.Dataset(

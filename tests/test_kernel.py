@@ -563,6 +563,34 @@ def test_friction_torque_at_rest_is_the_share_of_t_f_the_flats_carry(rest_torque
     np.testing.assert_allclose(friction, expected, atol=1e-6)
 
 
+def test_a_bit_resting_at_zero_depth_of_cut_stays_on_its_wear_flats():
+    # in the stick band the bit rests axially while it turns for longer than a blade
+    # sector, and then meets the rock its own blades cut at the same height: d = 0
+    # exactly. Its wear flats still carry the load (contacts.in_contact), so it stays at
+    # rest and in contact, with the friction torque of the share α W_f the flats carry.
+    # Read as out of contact, that state alternated every step between rest and loss of
+    # contact (4 568 alternations in this run), the flats' reaction and friction torque
+    # acting in every other step
+    ds = DrillString()
+    run = simulate(0.5578, 1.2319, duration=40.0, window=10.0, early_stop=False)
+    rest, off = run.resting.values, run.off_bottom.values
+    d = run.depth_of_cut.values
+    at_zero = rest & (d == 0.0) & ~run.stuck.values & (run.rotation_speed.values > 0)
+    assert at_zero.sum() > 1000
+    assert not off[at_zero].any()
+    alternations = off[1:] & off[:-1] & (rest[1:] != rest[:-1])
+    assert alternations.sum() <= 2
+    held = at_zero[1:] & at_zero[:-1]
+    share = run.weight_on_bit.values[1:][held] / ds.friction_weight
+    friction = run.torque_on_bit.values[1:][held] / ds.friction_torque
+    assert 0.05 < share.mean() < 0.999
+    np.testing.assert_allclose(friction, share, atol=1e-9)
+    # stuck as well, the bit holds on its flats within the capacity T_f of a stuck bit
+    stuck = rest & run.stuck.values & (d == 0.0)
+    assert stuck.sum() > 50 and not off[stuck].any()
+    assert np.all(np.abs(run.torque_on_bit.values[stuck]) <= ds.friction_torque * (1 + 1e-9))
+
+
 def _rock_at(level_angle, angle, position, lo, hi, k, sector):
     """The deepest bit position at the angles level_angle − m sector, m ≥ 0, over the
     steps before step k − 1 (positions interpolated linearly in the angle), or NaN."""

@@ -131,8 +131,8 @@ def test_the_hole_deepens_in_every_cell_of_the_committed_maps(model):
     assert stationary.sum() > 20000
     # (to the perturbation early stop leaves, 2e-5 seen, the tolerance 1e-4 being early
     # stop's own; where a resolved decay labels a run stationary before it has died out,
-    # to the deviation that remains: 1.6e-2 at the one such cell of the improved map's
-    # stick band, flagged undetermined)
+    # to the deviation that remains: up to 8.8e-3 in the original map, 6.4e-4 in the
+    # improved map)
     residual = stability_map.residual_deviation.transpose("nu", "omega0").values
     tolerance = np.maximum(1e-4, residual[stationary])
     assert np.all(np.abs(rate[stationary] / feed[stationary] - 1.0) <= tolerance)

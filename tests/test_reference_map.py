@@ -1,6 +1,6 @@
 """The kernel's speed-ups leave the labels of a reference map unchanged.
 
-``tests/data/reference_labels.csv`` holds 132 cells of the Fig. 5 maps of both models,
+``tests/data/reference_labels.csv`` holds 133 cells of the Fig. 5 maps of both models,
 labelled by the kernel as it was before any speed-up (no reference counting in the
 step loop, fewer divisions), and drawn again by the kernel of the day where the physics
 changed (the file's header says when): every label that occurs, inside its region and on its
@@ -39,13 +39,13 @@ MODELS = ("original", "improved")
 
 
 def test_reference_covers_the_outcomes_and_agrees_with_the_committed_maps():
-    # original: stationary, oscillating, bit-bounce, stick-slip with bounce (none of the
-    # map's 13 cells of stick-slip alone keeps its label at dt/2); improved (outside its
-    # chaotic band ω0 < 2): stationary and oscillating. A guard on the data: a reference
-    # pruned to the easy cells would let every speed-up through
+    # original: every label (one of the map's 10 cells of stick-slip alone keeps its
+    # label at dt/2 and under both kicks); improved (outside its chaotic band ω0 < 2):
+    # stationary and oscillating. A guard on the data: a reference pruned to the easy
+    # cells would let every speed-up through
     labels = {model: {label for m, *_, label in CELLS if m == model} for model in MODELS}
-    assert labels == {"original": {0, 1, 3, 4}, "improved": {0, 1}}
-    assert len(CELLS) == 132
+    assert labels == {"original": {0, 1, 2, 3, 4}, "improved": {0, 1}}
+    assert len(CELLS) == 133
     # a sync check: the reference was drawn from the committed Fig. 5 maps
     # (tests/data/draw_reference_cells.py); after a `make paper` that moves one of its
     # labels, the reference must be drawn again before it can stand for those maps

@@ -52,7 +52,8 @@ def switching(d, v, w, stick, rest):
     fric_t = 0.0
     cut_w = 0.0
     fric_w = 0.0
-    if d > 0.0:
+    # in contact: d > 0, or d = 0 at axial rest (numerics/contacts.py, ``in_contact``)
+    if d > 0.0 or (rest and d == 0.0):
         if not stick and w >= 0.0:
             cut_t = 1.0
         if not stick and (v >= 0.0 or rest):

@@ -48,13 +48,29 @@ def make_forces(law):
 
 
 @njit(inline="always", error_model="numpy")
-def _static_balance(par, t, u, phi, v, d, limits, stick):
+def in_contact(d, rest):
+    """Whether the bit touches the rock: d > 0, or d = 0 at axial rest (H(0) = 1 then).
+
+    A bit that rests axially while it turns meets, one blade sector on, the surface its
+    own blades cut at the same height (at once if it turns backward): d = n (U − U) = 0
+    exactly, and its wear flats still carry the load. Read as out of contact (H(0) = 0),
+    that state chattered: the free bit moved down, came to rest at the crossing, which
+    is its start, found d = 0 there and left rest again, every other step, so that the
+    flats' reaction and friction torque acted in half the steps; in stick-band cells the
+    chatter took up to a third of the window's steps (docs/model.md, reading 4). The
+    law's ``switching`` uses the same rule.
+    """
+    return d > 0.0 or (rest and d == 0.0)
+
+
+@njit(inline="always", error_model="numpy")
+def _static_balance(par, t, u, phi, v, d, limits, stick, rest):
     """Driving torque, torque capacities and axial force on a bit at rest.
 
     Returns (driving torque, forward and backward torque capacity, axial force without
     the wear-flat term).
     """
-    contact = d > 0.0
+    contact = in_contact(d, rest)
     drive = -par[P_KT] * (phi - par[P_OMEGA0] * t)
     cap_fwd = 0.0
     cap_bwd = 0.0
@@ -92,7 +108,7 @@ def flats_share(par, limits, t, u, d):
     """
     if limits[3] <= 0.0:
         return 1.0
-    _, _, _, held = _static_balance(par, t, u, 0.0, 0.0, d, limits, False)
+    _, _, _, held = _static_balance(par, t, u, 0.0, 0.0, d, limits, False, True)
     return min(max(held / limits[3], 0.0), 1.0)
 
 
@@ -112,8 +128,10 @@ def resolve(par, limits, t1, u0, v0, p0, w0, u1, v1, p1, w1, d1, stick, rest, st
 
     # ---- torsional stick: enter at a sign change of Φ̇ in contact, leave on slip
     turns = w0 != w1 and (w0 > 0.0 >= w1 or w0 < 0.0 <= w1)
-    if stick or (turns and d1 > 0.0):
-        drive, cap_fwd, cap_bwd, axial = _static_balance(par, t1, u1, p1, v1, d1, limits, stick)
+    if stick or (turns and in_contact(d1, rest)):
+        drive, cap_fwd, cap_bwd, axial = _static_balance(
+            par, t1, u1, p1, v1, d1, limits, stick, rest
+        )
         if stick:
             if drive > cap_fwd or drive < -cap_bwd:
                 stick = False
@@ -136,14 +154,18 @@ def resolve(par, limits, t1, u0, v0, p0, w0, u1, v1, p1, w1, d1, stick, rest, st
     if stops and not rest and d1 > 0.0:
         u1 = _at_crossing(u0, v0, v1, dt)
         v1 = 0.0
-        drive, cap_fwd, cap_bwd, axial = _static_balance(par, t1, u1, p1, 0.0, d1, limits, stick)
+        drive, cap_fwd, cap_bwd, axial = _static_balance(
+            par, t1, u1, p1, 0.0, d1, limits, stick, False
+        )
         rest = _holds(axial, stick, limits)
         reverses = False  # the crossing is settled: the bit stopped at it
         changed = True
     if rest or (reverses and d1 > 0.0):
-        drive, cap_fwd, cap_bwd, axial = _static_balance(par, t1, u1, p1, 0.0, d1, limits, stick)
+        drive, cap_fwd, cap_bwd, axial = _static_balance(
+            par, t1, u1, p1, 0.0, d1, limits, stick, rest
+        )
         if rest:
-            if d1 <= 0.0 or not _holds(axial, stick, limits):
+            if not in_contact(d1, rest) or not _holds(axial, stick, limits):
                 rest = False
                 changed = True
         else:

@@ -173,6 +173,7 @@ def _assemble(law, integrator, depth, coarse_steps=False, coarse_method=None):
     start_block, accumulate = statistics.start_block, statistics.accumulate
     store_block, settled = statistics.store_block, statistics.settled
     window_statistics, resolve = statistics.window_statistics, contacts.resolve
+    in_contact = contacts.in_contact
 
     def simulate(par, opt, lp, rows, phases, pos, vel, ang, spd, dep, wob, tob, flags, surface, blocks, events, metrics):  # fmt: skip  # noqa: E501
         """Integrate from the kicked uniform-drilling history; write histories and metrics.
@@ -455,7 +456,7 @@ def _assemble(law, integrator, depth, coarse_steps=False, coarse_method=None):
                     flag |= F_STICK
                 if rest:
                     flag |= F_REST
-                if dk <= 0.0:
+                if not in_contact(dk, rest):
                     flag |= F_LOOSE
                 # a higher-order kernel records the contact events (after the first
                 # only where its coarse steps go on after events)
