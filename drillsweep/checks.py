@@ -12,8 +12,8 @@ pick the motion, not the model: two motions compete for the cell, or the run wan
 0.5 ms under the same label), and the map flags the cell instead of reporting its label
 as a fact. A label check alone let such cells through: on a 60 × 60 map of the original
 model, 4 % of the stick band's cells whose label it called determined changed their
-label at a further halving of the step, none of those the motion check calls so
-(docs/reproduction.md).
+label at a further halving of the step; of the 258 that the motion check calls
+determined, one did, at one of three halvings (docs/reproduction.md).
 
 The check costs up to two more runs per checked cell: the sweep (``sweep.check_labels``)
 reruns at dt/2 only the cells the kicked rerun leaves determined. ``check.labels = all``
