@@ -22,6 +22,8 @@ class Metric:
     map_variable: bool = False  # stored as a map variable of the same name
 
 
+# the long name of the time fraction out of contact (``numerics.contacts.in_contact`` false)
+LOOSE_FRACTION = "time fraction out of contact (d < 0, or d = 0 not at rest)"
 METRICS = (
     Metric("steps", "1", "time steps taken", map_variable=True),
     Metric("time_end", "s", "simulated time at the end of the run"),
@@ -36,7 +38,7 @@ METRICS = (
     Metric("depth_of_cut_mean", "m", "mean depth of cut per revolution", map_variable=True),
     Metric("stick_fraction", "1", "time fraction in torsional stick", map_variable=True),
     Metric("rest_fraction", "1", "time fraction axially at rest", map_variable=True),
-    Metric("loose_fraction", "1", "time fraction out of contact (d < 0, or d = 0 not at rest)"),
+    Metric("loose_fraction", "1", LOOSE_FRACTION),
     Metric("stick_events", "1", "number of entries into torsional stick"),
     Metric("bounce_events", "1", "number of losses of contact"),
     Metric(
@@ -93,10 +95,7 @@ HALF_RANGES = (
 )
 # map variables under another name than their metric: map name -> (metric, long name)
 RENAMED = {
-    "bounce_fraction": (
-        "loose_fraction",
-        "time fraction out of contact (d < 0, or d = 0 not at rest)",
-    ),
+    "bounce_fraction": ("loose_fraction", LOOSE_FRACTION),
     "residual_deviation": (
         "deviation_second_half",
         "max relative deviation from stationary drilling, second half of the window",

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from ..numerics.contacts import in_contact
 from ..parameters import DrillString
 from .base import BitRockLaw, inverse_of_eq10, linear_cutting_coupling, scaled_eq2_state
 
@@ -52,8 +53,7 @@ def switching(d, v, w, stick, rest):
     fric_t = 0.0
     cut_w = 0.0
     fric_w = 0.0
-    # in contact: d > 0, or d = 0 at axial rest (numerics/contacts.py, ``in_contact``)
-    if d > 0.0 or (rest and d == 0.0):
+    if in_contact(d, rest):  # d > 0, or d = 0 at axial rest
         if not stick and w >= 0.0:
             cut_t = 1.0
         if not stick and (v >= 0.0 or rest):

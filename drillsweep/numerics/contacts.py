@@ -58,7 +58,7 @@ def in_contact(d, rest):
     is its start, found d = 0 there and left rest again, every other step, so that the
     flats' reaction and friction torque acted in half the steps; in stick-band cells the
     chatter took up to a third of the window's steps (docs/model.md, reading 4). The
-    law's ``switching`` uses the same rule.
+    laws' ``switching`` calls it too.
     """
     return d > 0.0 or (rest and d == 0.0)
 
