@@ -21,12 +21,12 @@ checks every cell (``make paper``); ``candidates`` (the default) checks only the
 whose label could change, by a rule on the first run's own metrics (``candidates``):
 
 * the label involves stick, bounce or a failure, or the cell lies in the stick band
-  (ω0 < 2), where motions coexist;
+  (ω0 < 2), where motions coexist, or within 10 % of its edge (ω0 < 2.2);
 * a neighbour of the cell has another label (the boundaries);
 * the second-half deviation lies within a factor of ten of a threshold the classifier
   compares it with: the stationary tolerance, or the ceiling below which a resolved
   decay counts as stationary (``solver.decay_ceiling``);
-* the depth of cut came within 30 % of d0 of zero (contact nearly lost), or the
+* the depth of cut came within 20 % of d0 of zero (contact nearly lost), or the
   rotation speed within 10 % of Ω0 of zero.
 
 Every other cell is ``presumed`` determined: a smooth stationary or oscillating run far
@@ -59,14 +59,19 @@ _SPEED_MIN = METRIC_INDEX["rotation_speed_min"]
 _D0 = METRIC_INDEX["stationary_depth_of_cut"]
 _MOVING = (STICK_SLIP, BIT_BOUNCE, STICK_SLIP_AND_BIT_BOUNCE, FAILED)
 MARGIN = 10.0  # how far from a threshold of the classifier a cell must lie to be skipped
-# the depth of cut, relative to d0, below which contact counts as nearly lost: at 0.1 the
-# rule skipped 9 of the 1 316 cells of the Fig. 5 maps that the full check calls
-# undetermined (oscillating cells at ω0 < 2.2 reaching 0.11-0.29 d0), at 0.3 none
-CONTACT_MARGIN = 0.3
-# ω0 below which stick-slip and coexisting motions compete: every cell there is checked.
-# With the motion check, 38 oscillating cells of the improved Fig. 5 map lay there with no
-# other label beside them and no margin met; 3 of them (at ω0 < 1) were undetermined
-STICK_BAND = 2.0
+# the depth of cut, relative to d0, below which contact counts as nearly lost. It lies
+# below the oscillating cycles' own: on the Fig. 5 maps every oscillating cell beyond the
+# band's edge that nothing else flags comes to rest axially on the wear flats, which
+# bound its cycle at a depth of cut of 0.25-0.37 d0 (original) and 0.28-0.37 d0
+# (improved). A margin of 0.3 (with the band's edge at 2.0) cut through that population:
+# it checked 6 021 and 1 393 such cells, of which 4, all at ω0 = 2.00-2.18 beside the
+# band, were undetermined in the full check (the band's margin below takes them now)
+CONTACT_MARGIN = 0.2
+# ω0 below which stick-slip and coexisting motions compete (the stick band, ω0 < 2),
+# with 10 % at its edge: every cell there is checked. With the motion check, 38
+# oscillating cells of the improved Fig. 5 map lay in the band with no other label beside
+# them and no margin met; 3 of them (at ω0 < 1) were undetermined
+STICK_BAND = 2.2
 
 
 def has_other_neighbour(labels: np.ndarray) -> np.ndarray:

@@ -72,15 +72,20 @@ def test_candidates_are_the_cells_near_a_threshold_or_another_label():
     metrics[:, METRIC_INDEX["deviation_second_half"]] = [1e-6, 5e-4, 1e-6, 0.8, 0.8]
     # cell 1 lies near the tolerance, cells 2 and 3 on the boundary; 0 and 4 far from all
     assert candidates(labels, metrics, shape, np.full(5, 10.0), 1e-3).tolist() == [1, 2, 3]
-    metrics[4, METRIC_INDEX["depth_of_cut_min"]] = 0.25  # within 30 % of losing contact
+    metrics[4, METRIC_INDEX["depth_of_cut_min"]] = 0.25  # the depth of an oscillating cycle
+    assert 4 not in candidates(labels, metrics, shape, np.full(5, 10.0), 1e-3)
+    metrics[4, METRIC_INDEX["depth_of_cut_min"]] = 0.15  # within 20 % of losing contact
     assert 4 in candidates(labels, metrics, shape, np.full(5, 10.0), 1e-3)
     metrics[0, METRIC_INDEX["deviation_second_half"]] = 0.2  # near the decay ceiling, 5 %
     assert 0 in candidates(labels, metrics, shape, np.full(5, 10.0), 1e-3)
-    # cell 4 far from every margin again: in the stick band (ω0 < 2) it is checked anyway
+    # cell 4 far from every margin again: in the stick band (ω0 < 2), or within 10 % of
+    # its edge, it is checked anyway, and not beyond
     metrics[4, METRIC_INDEX["depth_of_cut_min"]] = 1.0
     omega0 = np.array([6.0, 6.0, 6.0, 6.0, 1.5])
-    assert 4 not in candidates(labels, metrics, shape, np.full(5, 10.0), 1e-3, omega0=omega0 + 1)
-    assert 4 in candidates(labels, metrics, shape, np.full(5, 10.0), 1e-3, omega0=omega0)
+    for edge, checked in ((1.5, True), (2.1, True), (2.3, False)):
+        omega0[4] = edge
+        found = candidates(labels, metrics, shape, np.full(5, 10.0), 1e-3, omega0=omega0)
+        assert (4 in found) == checked, edge
 
 
 def test_the_cells_the_check_skips_are_determined_in_the_full_check(tmp_path):
