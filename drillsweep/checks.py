@@ -60,18 +60,23 @@ _D0 = METRIC_INDEX["stationary_depth_of_cut"]
 _MOVING = (STICK_SLIP, BIT_BOUNCE, STICK_SLIP_AND_BIT_BOUNCE, FAILED)
 MARGIN = 10.0  # how far from a threshold of the classifier a cell must lie to be skipped
 # the depth of cut, relative to d0, below which contact counts as nearly lost. It lies
-# below the oscillating cycles' own: on the Fig. 5 maps every oscillating cell beyond the
-# band's edge that nothing else flags comes to rest axially on the wear flats, which
-# bound its cycle at a depth of cut of 0.25-0.37 d0 (original) and 0.28-0.37 d0
-# (improved). A margin of 0.3 (with the band's edge at 2.0) cut through that population:
-# it checked 6 021 and 1 393 such cells, of which 4, all at ω0 = 2.00-2.18 beside the
-# band, were undetermined in the full check (the band's margin below takes them now)
+# below the oscillating cycles' own: on the Fig. 5 maps every oscillating cell beyond
+# ω0 = 2 that nothing else flags comes to rest axially on the wear flats, which bound its
+# cycle at a depth of cut of 0.25-0.37 d0 (original) and 0.28-0.37 d0 (improved). A
+# margin of 0.3 (with the checked band's edge at 2.0) cut through that population: it
+# checked 6 021 and 1 393 such cells, of which 4, all at ω0 = 2.00-2.18 beside the band,
+# were undetermined in the full check (the band's margin below takes them now). On the
+# maps tried, any margin up to 0.25 picks the same cells (none reaches below 0.25 d0
+# without another criterion): 0.2 keeps a clearance below the rest-bounded cycles
 CONTACT_MARGIN = 0.2
-# ω0 below which stick-slip and coexisting motions compete (the stick band, ω0 < 2),
-# with 10 % at its edge: every cell there is checked. With the motion check, 38
-# oscillating cells of the improved Fig. 5 map lay in the band with no other label beside
-# them and no margin met; 3 of them (at ω0 < 1) were undetermined
-STICK_BAND = 2.2
+# ω0 below which stick-slip and coexisting motions compete (the stick band, in which
+# docs/reproduction.md and ``convergence.bands`` count cells) ...
+STICK_BAND = 2.0
+# ... and below which every cell is checked: the band with 10 % at its edge. On the
+# Fig. 5 maps the cells that only the band brings to the check are 3 517 (original) and
+# 5 059 (improved) oscillating cells, of which 11 and 177 (146 of them at ω0 < 1) are
+# undetermined in the full check
+CHECKED_BAND = 2.2  # 1.1 × STICK_BAND
 
 
 def has_other_neighbour(labels: np.ndarray) -> np.ndarray:
@@ -107,7 +112,7 @@ def candidates(
             near_tolerance |= (deviation >= threshold / MARGIN) & (deviation <= threshold * MARGIN)
         grazing = metrics[:, _DEPTH_MIN] < CONTACT_MARGIN * metrics[:, _D0]
         stopping = metrics[:, _SPEED_MIN] < rotation_speed / MARGIN
-    in_stick_band = np.zeros(labels.shape, bool) if omega0 is None else omega0 < STICK_BAND
+    in_stick_band = np.zeros(labels.shape, bool) if omega0 is None else omega0 < CHECKED_BAND
     could_change = (
         np.isin(labels, _MOVING)
         | in_stick_band

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from drillsweep.convergence import compare
+from drillsweep.convergence import bands, compare
 from drillsweep.outputs import LABEL_CODES
 
 
@@ -73,3 +73,14 @@ def test_cells_whose_metrics_a_perturbed_kick_moves_are_reported_apart():
     assert sum(band["metrics_determined"] for band in report.bands.values()) == 6
     assert "metrics determined" in str(report)
     assert "metrics_determined" not in compare([coarse, fine], "toy").overall
+
+
+def test_the_stick_band_is_omega0_below_2_not_the_label_checks_wider_edge():
+    # the label check reruns every cell to 10 % beyond the band's edge (checks.CHECKED_BAND);
+    # the bands that the convergence report counts in are the stick band itself
+    stat = LABEL_CODES["stationary"]
+    stability_map = _map(1e-3, np.full((2, 4), stat), np.ones((2, 4)), np.zeros((2, 4)))
+    stability_map = stability_map.assign_coords(omega0=[1.9, 2.1, 3.0, 7.0])
+    masks = bands(stability_map)
+    assert masks["omega0 < 2"][0].tolist() == [True, False, False, False]
+    assert masks["linearly unstable"][0].tolist() == [False, True, True, False]
