@@ -76,7 +76,7 @@ STICK_BAND = 2.0
 # Fig. 5 maps the cells that only the band brings to the check are 3 517 (original) and
 # 5 059 (improved) oscillating cells, of which 11 and 177 (146 of them at ω0 < 1) are
 # undetermined in the full check
-CHECKED_BAND = 2.2  # 1.1 × STICK_BAND
+CHECKED_BAND = 1.1 * STICK_BAND  # 2.2
 
 
 def has_other_neighbour(labels: np.ndarray) -> np.ndarray:

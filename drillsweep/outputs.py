@@ -22,8 +22,10 @@ class Metric:
     map_variable: bool = False  # stored as a map variable of the same name
 
 
-# the long name of the time fraction out of contact (``numerics.contacts.in_contact`` false)
-LOOSE_FRACTION = "time fraction out of contact (d < 0, or d = 0 not at rest)"
+# when the bit is out of contact (``numerics.contacts.in_contact`` false), in the long
+# names of the time fraction and of a trajectory's flag
+OUT_OF_CONTACT = "out of contact (d < 0, or d = 0 not at rest)"
+LOOSE_FRACTION = f"time fraction {OUT_OF_CONTACT}"
 METRICS = (
     Metric("steps", "1", "time steps taken", map_variable=True),
     Metric("time_end", "s", "simulated time at the end of the run"),

@@ -20,7 +20,14 @@ from .laws import LAWS, BitRockLaw, OriginalLaw, StationaryDrilling, law_option_
 from .numerics import breaks, layout
 from .numerics import kernel as numerics_kernel
 from .numerics.kernel import compile_kernel, kernel_for
-from .outputs import LABEL_NAMES, METRIC_NAMES, METRIC_UNITS, N_METRICS, STATUS_NAMES
+from .outputs import (
+    LABEL_NAMES,
+    METRIC_NAMES,
+    METRIC_UNITS,
+    N_METRICS,
+    OUT_OF_CONTACT,
+    STATUS_NAMES,
+)
 from .parameters import DrillString
 from .plane import check_plane_point, to_dimensional
 from .validation import ParameterError, check_choice, check_integer, check_real
@@ -500,7 +507,7 @@ class Simulator:
         for name, flag, long in (
             ("stuck", layout.F_STICK, "bit torsionally stuck"),
             ("resting", layout.F_REST, "bit axially at rest"),
-            ("off_bottom", layout.F_LOOSE, "bit out of contact (d < 0, or d = 0 not at rest)"),
+            ("off_bottom", layout.F_LOOSE, f"bit {OUT_OF_CONTACT}"),
         ):
             data[name] = ("time", ((flags & flag) > 0)[::every], {"units": "1", "long_name": long})
         return xr.Dataset(
