@@ -7,7 +7,7 @@ The command lines live in ``drillsweep/cli/``.
 
 import importlib
 
-__version__ = "0.1.0"
+from ._version import __version__ as __version__  # re-exported: drillsweep.__version__
 
 _PUBLIC = {
     "DrillString": "parameters",

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from ._version import __version__
 from .axes import PLANE_AXES
 from .labels import cf_attributes, classify_many
 from .linear_stability import growth_rates, linear_stability_map, stability_boundary
@@ -76,8 +77,6 @@ def build_map(
     cell's label, and which cells were simulated; the others' metrics are NaN, and the
     map's ``inferred`` variable marks them.
     """
-    from . import __version__
-
     shape = spec.shape
     m = merged["metrics"]
     dims = spec.dims

@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from . import __version__
+from ._version import __version__
 from .axes import PLANE_AXES, Axis, combinations, parameter_axes, plane_axes, plane_points
 from .checks import (
     CHECK_MODES,

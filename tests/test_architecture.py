@@ -19,7 +19,14 @@ def _module_name(path: Path, root: Path) -> str:
 
 
 def import_graph(root: Path = PACKAGE) -> dict[str, set[str]]:
-    """For every module of the package, the modules of the package it imports."""
+    """For every module of the package, the modules of the package it imports.
+
+    ``from X import a`` is an edge to the module ``X.a`` where there is one (importing a
+    submodule), else to ``X`` itself, whose namespace it reads: ``from . import
+    __version__`` in a submodule is an edge into the package root. Edges of a package to
+    its own submodules are kept, so that a submodule reading a name of a package whose
+    ``__init__`` imports it (at any depth, in a function too) is a cycle.
+    """
     modules = {_module_name(p, root): p for p in root.rglob("*.py")}
     graph = {}
     for name, path in modules.items():
@@ -32,7 +39,10 @@ def import_graph(root: Path = PACKAGE) -> dict[str, set[str]]:
                     anchor = package.split(".")
                     anchor = anchor[: len(anchor) - node.level + 1]
                     base = ".".join([*anchor, base] if base else anchor)
-                candidates = [base] + [f"{base}.{alias.name}" for alias in node.names]
+                candidates = [
+                    f"{base}.{alias.name}" if f"{base}.{alias.name}" in modules else base
+                    for alias in node.names
+                ]
             elif isinstance(node, ast.Import):
                 candidates = [alias.name for alias in node.names]
             else:
@@ -43,23 +53,14 @@ def import_graph(root: Path = PACKAGE) -> dict[str, set[str]]:
 
 
 def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
-    """One import cycle of ``graph`` as a list of modules, or None.
-
-    A package's ``__init__`` importing its own submodules is not a cycle of the
-    layout (Python's import system allows it, and the names are the package's API), so
-    edges from a package to its own submodules are left out.
-    """
-    edges = {
-        module: {t for t in targets if not t.startswith(module + ".")}
-        for module, targets in graph.items()
-    }
+    """One import cycle of ``graph`` as a list of modules, or None."""
     state: dict[str, int] = {}
     stack: list[str] = []
 
     def visit(module):
         state[module] = 1
         stack.append(module)
-        for target in sorted(edges.get(module, ())):
+        for target in sorted(graph.get(module, ())):
             if state.get(target) == 1:
                 return stack[stack.index(target) :] + [target]
             if target not in state:
@@ -70,7 +71,7 @@ def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
         state[module] = 2
         return None
 
-    for module in sorted(edges):
+    for module in sorted(graph):
         if module not in state:
             found = visit(module)
             if found:
@@ -93,6 +94,30 @@ def test_the_cycle_finder_finds_a_cycle_through_a_function_level_import(tmp_path
     cycle = find_cycle(import_graph(package))
     assert cycle is not None and set(cycle) == {"drillsweep.maps", "drillsweep.sub.theory",
                                                 "drillsweep.plots"}  # fmt: skip
+
+
+def test_the_cycle_finder_sees_a_cycle_through_the_package_root(tmp_path):
+    # the root imports the accessor, whose method imports maps, which reads a name of
+    # the root: a cycle through ``__init__`` (a deferred import included)
+    package = tmp_path / "drillsweep"
+    package.mkdir()
+    (package / "__init__.py").write_text("__version__ = '1'\nfrom . import accessor\n")
+    (package / "accessor.py").write_text("def plot():\n    from .maps import draw\n")
+    (package / "maps.py").write_text("from . import __version__\n\ndef draw():\n    pass\n")
+    cycle = find_cycle(import_graph(package))
+    assert cycle is not None
+    assert set(cycle) == {"drillsweep", "drillsweep.accessor", "drillsweep.maps"}
+
+
+def test_importing_a_sibling_module_through_the_package_is_no_edge_into_it(tmp_path):
+    package = tmp_path / "drillsweep"
+    package.mkdir()
+    (package / "__init__.py").write_text("from . import solver\n")
+    (package / "solver.py").write_text("from . import labels\n")
+    (package / "labels.py").write_text("")
+    graph = import_graph(package)
+    assert graph["drillsweep.solver"] == {"drillsweep.labels"}
+    assert find_cycle(graph) is None
 
 
 def test_the_library_never_imports_the_command_lines():

@@ -11,7 +11,7 @@ drillsweep --version              drillsweep's version, and numba's
 
 import sys
 
-from .. import __version__
+from .._version import __version__
 from ..validation import ParameterError
 
 
