@@ -77,17 +77,22 @@ def build_map(
     cell's label, and which cells were simulated; the others' metrics are NaN, and the
     map's ``inferred`` variable marks them.
     """
-    shape = spec.shape
-    m = merged["metrics"]
-    dims = spec.dims
+    metrics = merged["metrics"]
     if labels is None:
         labels = label_points(spec, merged)
     else:
-        m = np.where(simulated[:, None], m, np.nan)
+        metrics = np.where(simulated[:, None], metrics, np.nan)
+    data = _flag_variables(spec, merged, labels, determined, simulated)
+    data.update(_metric_variables(spec, metrics))
+    coords = {axis.name: axis.coordinate() for axis in (*spec.axes, *spec.plane)}
+    coords.update(_plane_coordinates(spec))
+    return xr.Dataset(data, coords=coords, attrs=_provenance(spec, merged))
 
-    def var(values, units, long_name):
-        return (dims, values, {"units": units, "long_name": long_name})
 
+def _flag_variables(spec, merged: dict, labels, determined, simulated) -> dict:
+    """The map's integer variables: ``label``, ``status``, and where the sweep has them,
+    ``determined`` (the label check) and ``inferred`` (adaptive refinement)."""
+    shape, dims = spec.shape, spec.dims
     data = {
         "label": (dims, np.asarray(labels, np.int8).reshape(shape), cf_attributes()),
         "status": (
@@ -131,6 +136,18 @@ def build_map(
                 "simulated corners around it; its metrics are NaN",
             },
         )
+    return data
+
+
+def _metric_variables(spec, m: np.ndarray) -> dict:
+    """The map's float variables from the metrics (P, N_METRICS): the half ranges, the
+    metrics with a map variable, the renamed ones, and the linear theory's growth rate."""
+    shape, dims = spec.shape, spec.dims
+
+    def var(values, units, long_name):
+        return (dims, values, {"units": units, "long_name": long_name})
+
+    data = {}
     for name, top, bottom, units, long_name in HALF_RANGES:
         half_range = 0.5 * (_metric(m, top, shape) - _metric(m, bottom, shape))
         data[name] = var(half_range, units, long_name)
@@ -152,11 +169,17 @@ def build_map(
                 "between computed values of one sign; read its sign, not its value "
                 "(maps._refined_growth_rates)"
             )
+    return data
+
+
+def _provenance(spec, merged: dict) -> dict:
+    """The map's attributes: model, plane, version, commit, configuration, compute hosts
+    and every solver option that is not an axis."""
     solver = dataclasses.asdict(spec.physics.solver)
     for axis in spec.axes:  # a solver option that is an axis is a coordinate, not one value
         if axis.key.startswith("solver."):
             solver.pop(axis.name)
-    attrs = {
+    return {
         "title": f"drillsweep stability map, {spec.physics.law.model} model",
         "model": spec.physics.law.model,
         "plane": spec.plane_name,
@@ -170,9 +193,6 @@ def build_map(
         "Conventions": "CF-1.8",
         **{f"solver_{k}": (int(v) if isinstance(v, bool) else v) for k, v in solver.items()},
     }
-    coords = {axis.name: axis.coordinate() for axis in (*spec.axes, *spec.plane)}
-    coords.update(_plane_coordinates(spec))
-    return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
 def _linear_growth_rates(spec) -> np.ndarray | None:

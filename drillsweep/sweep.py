@@ -700,13 +700,7 @@ def execute(
     """
 
     start = time.perf_counter()
-    _check_writable("output.run_dir", spec.run_dir)
-    _check_writable("output.path", spec.output_path.parent)
-    if spec.backend == "dask" and spec.address:
-        _connect(spec.address).close()  # refused now, before any work, if nothing answers
-    for message in _previous_configurations(spec):
-        warnings.warn(message, stacklevel=2)
-    (spec.run_dir / "config.yaml").write_text(spec.config_yaml)
+    _prepare_run_dir(spec)
     if saved is None:
         saved = load_tiles(spec.run_dir, spec.fingerprint, spec.n_points, N_METRICS)
     wanted = np.ones(spec.n_points, bool)
@@ -714,67 +708,13 @@ def execute(
         wanted[:] = False
         wanted[only] = True
     initially_done = int((saved["done"] & wanted).sum())
-    omega0, nu = spec.flat_points()
-    computed_tiles = 0
-    kernel_seconds = 0.0
     if not saved["done"][wanted].all():
         for physics in dict.fromkeys(spec.slices):  # each kernel the slices need, once
             prepare_kernel(physics, announce=_announce if spec.progress else None)
-    from tqdm import tqdm
-
-    bar = tqdm(
-        total=int(wanted.sum()),
-        initial=initially_done,
-        unit="pt",
-        desc=f"{spec.physics.law.model} sweep",
-        disable=not spec.progress,
-        smoothing=0.1,
-    )
     todo = np.flatnonzero(~saved["done"] & wanted)
-    tiles = plan_slice_tiles(todo, spec.plane_size, spec.tile_size, spec.n_jobs)
-    calls = [
-        (task, (spec.slices[tile[0] // spec.plane_size], omega0[tile], nu[tile], tile))
-        for tile in tiles
-    ]
-    try:
-        with (
-            terminate_as_interrupt(),
-            _client(spec) as client,
-            contextlib.closing(
-                run_unordered(
-                    calls,
-                    backend=spec.backend,
-                    n_jobs=spec.n_jobs,
-                    client=client,
-                    max_attempts=MAX_ATTEMPTS,
-                )
-            ) as results,
-        ):
-            for _, result in results:
-                if len(result) != 5:
-                    raise SweepError(
-                        "a worker returned a tile in another format: it runs "
-                        "another version of drillsweep than this process "
-                        f"({__version__}); give every worker the same one"
-                    )
-                indices, statuses, metrics, seconds, host = result
-                _save(spec, indices, statuses, metrics, host)
-                saved["hosts"][indices] = host
-                saved["statuses"][indices] = statuses
-                saved["metrics"][indices] = metrics
-                saved["done"][indices] = True
-                computed_tiles += 1
-                kernel_seconds += seconds
-                bar.update(indices.size)
-                if on_tile is not None:
-                    on_tile(computed_tiles)
-    except WorkersDied as error:
-        raise SweepError(
-            f"{error}; {int(saved['done'].sum())} of {spec.n_points} points are saved "
-            f"in {spec.run_dir}; run the same command again to resume"
-        ) from error
-    finally:
-        bar.close()
+    computed_tiles, kernel_seconds = _run_tiles(
+        spec, todo, saved, task, on_tile, total=int(wanted.sum()), initial=initially_done
+    )
     _warn_of_mixed_hosts(spec, saved)
     from .maps import label_points
 
@@ -790,6 +730,91 @@ def execute(
         workers=spec.n_jobs if spec.backend == "loky" else None,
     )
     return saved, summary
+
+
+def _prepare_run_dir(spec: SweepSpec) -> None:
+    """Refuse unwritable outputs and an unanswering Dask scheduler before any work, warn
+    of earlier run directories of this output, and write the configuration beside the
+    tiles."""
+    _check_writable("output.run_dir", spec.run_dir)
+    _check_writable("output.path", spec.output_path.parent)
+    if spec.backend == "dask" and spec.address:
+        _connect(spec.address).close()  # refused now, before any work, if nothing answers
+    for message in _previous_configurations(spec):
+        warnings.warn(message, stacklevel=3)  # at the caller of ``execute``
+    (spec.run_dir / "config.yaml").write_text(spec.config_yaml)
+
+
+def _run_tiles(spec: SweepSpec, todo, saved: dict, task, on_tile, *, total: int, initial: int):
+    """Run the points ``todo`` in tiles, saving each tile and merging it into ``saved``
+    as it returns; (tiles computed, seconds in the kernel summed over the workers).
+
+    ``total`` and ``initial`` are the progress bar's points wanted and done before.
+    """
+    from tqdm import tqdm
+
+    omega0, nu = spec.flat_points()
+    bar = tqdm(
+        total=total,
+        initial=initial,
+        unit="pt",
+        desc=f"{spec.physics.law.model} sweep",
+        disable=not spec.progress,
+        smoothing=0.1,
+    )
+    tiles = plan_slice_tiles(todo, spec.plane_size, spec.tile_size, spec.n_jobs)
+    calls = [
+        (task, (spec.slices[tile[0] // spec.plane_size], omega0[tile], nu[tile], tile))
+        for tile in tiles
+    ]
+    computed_tiles = 0
+    kernel_seconds = 0.0
+    try:
+        with (
+            terminate_as_interrupt(),
+            _client(spec) as client,
+            contextlib.closing(
+                run_unordered(
+                    calls,
+                    backend=spec.backend,
+                    n_jobs=spec.n_jobs,
+                    client=client,
+                    max_attempts=MAX_ATTEMPTS,
+                )
+            ) as results,
+        ):
+            for _, result in results:
+                size, seconds = _merge_tile(spec, saved, result)
+                computed_tiles += 1
+                kernel_seconds += seconds
+                bar.update(size)
+                if on_tile is not None:
+                    on_tile(computed_tiles)
+    except WorkersDied as error:
+        raise SweepError(
+            f"{error}; {int(saved['done'].sum())} of {spec.n_points} points are saved "
+            f"in {spec.run_dir}; run the same command again to resume"
+        ) from error
+    finally:
+        bar.close()
+    return computed_tiles, kernel_seconds
+
+
+def _merge_tile(spec: SweepSpec, saved: dict, result) -> tuple[int, float]:
+    """Save a tile a worker returned and merge it into ``saved``; (points, kernel seconds)."""
+    if len(result) != 5:
+        raise SweepError(
+            "a worker returned a tile in another format: it runs "
+            "another version of drillsweep than this process "
+            f"({__version__}); give every worker the same one"
+        )
+    indices, statuses, metrics, seconds, host = result
+    _save(spec, indices, statuses, metrics, host)
+    saved["hosts"][indices] = host
+    saved["statuses"][indices] = statuses
+    saved["metrics"][indices] = metrics
+    saved["done"][indices] = True
+    return indices.size, seconds
 
 
 def label_counts(labels: np.ndarray) -> dict:

@@ -155,3 +155,38 @@ def test_the_numerics_never_import_the_sweep_maps_or_plots():
     for module, targets in graph.items():
         if module.startswith(("drillsweep.numerics", "drillsweep.laws")):
             assert not {t for t in targets if t.startswith(upper)}, module
+
+
+MAX_FUNCTION_LINES = 100  # docstring and decorators' own lines aside, the def to its end
+
+
+def _long_functions(root: Path = PACKAGE, limit: int = MAX_FUNCTION_LINES) -> list[str]:
+    """Every function (methods and nested functions included) of more than ``limit``
+    lines, from its ``def`` to its last line, as "path:line name (lines)"."""
+    found = []
+    for path in sorted(root.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                lines = node.end_lineno - node.lineno + 1
+                if lines > limit:
+                    where = path.relative_to(root.parent)
+                    found.append(f"{where}:{node.lineno} {node.name} ({lines} lines)")
+    return found
+
+
+def test_no_function_is_longer_than_a_hundred_lines():
+    assert _long_functions() == []
+
+
+def test_the_length_check_counts_nested_functions_and_methods(tmp_path):
+    def body(lines, indent):
+        return "".join(f"{indent}x{k} = {k}\n" for k in range(lines))
+
+    (tmp_path / "m.py").write_text(
+        "def fits():\n" + body(99, "    ")  # 100 lines with its def
+        + "class C:\n    def method(self):\n" + body(100, "        ")
+        + "def outer():\n    def inner():\n" + body(100, "        ")
+    )  # fmt: skip
+    found = {entry.split()[1]: entry for entry in _long_functions(tmp_path)}
+    assert set(found) == {"method", "inner", "outer"}
+    assert found["method"].endswith("(101 lines)") and found["outer"].endswith("(102 lines)")
