@@ -9,16 +9,21 @@ Groups: ``model`` (original, improved), ``drillstring`` (table1), ``grid`` (defa
 fig5, quick, wob_rpm), ``solver`` (default), ``parallel`` (local, dask), and ``output``.
 """
 
+import dataclasses
+import difflib
+import re
 from dataclasses import MISSING, dataclass, field, fields, make_dataclass
 from pathlib import Path
 from typing import Any
 
 from hydra.core.config_store import ConfigStore
+from hydra.errors import ConfigCompositionException
 from omegaconf import DictConfig, OmegaConf
 
 from .laws import LAWS
 from .parameters import DrillString
 from .solver import SolverOptions
+from .validation import ParameterError
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "conf"
 
@@ -141,12 +146,215 @@ def register_configs() -> None:
         register_law_config(law_class)
 
 
-def compose_config(*overrides: str) -> DictConfig:
-    """The configuration ``drillsweep OVERRIDES`` runs, composed without running it."""
-    from hydra import compose, initialize_config_dir
+class ConfigurationError(ParameterError, ConfigCompositionException):
+    """A configuration that does not compose: a key that is not a setting, a value of
+    the wrong type, an unknown preset, an override Hydra cannot read.
 
+    Its message is one line that names the key (and the nearest setting, where one is
+    near). It is a ``ParameterError``, which the command lines report in one line with
+    exit status 2, and Hydra's ``ConfigCompositionException``.
+    """
+
+    def __init__(self, field: str, message: str):
+        Exception.__init__(self, message)
+        self.field, self.value, self.allowed = field, None, message
+
+
+def compose_config(*overrides: str) -> DictConfig:
+    """The configuration ``drillsweep OVERRIDES`` runs, composed without running it.
+
+    Raises ``ConfigurationError`` where it does not compose, or holds a key that is not
+    a setting (``check_settings``) or an internal ``*_schema`` option.
+    """
+    return compose_configs([overrides])[0]
+
+
+def compose_configs(jobs) -> list[DictConfig]:
+    """``compose_config`` of each list of overrides in ``jobs`` (a multirun's jobs)."""
+    from hydra import compose, initialize_config_dir
+    from hydra.errors import HydraException
+    from omegaconf import open_dict
+    from omegaconf.errors import OmegaConfBaseException
+
+    composed = []
     with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
-        return compose("config", overrides=list(overrides))
+        for overrides in jobs:
+            try:
+                cfg = compose("config", overrides=list(overrides), return_hydra_config=True)
+            except (HydraException, OmegaConfBaseException) as error:
+                raise configuration_error(error) from error
+            check_choices(cfg.hydra.runtime.choices)
+            with open_dict(cfg):  # as compose(return_hydra_config=False) returns it
+                del cfg["hydra"]
+            check_settings(cfg)
+            composed.append(cfg)
+    return composed
+
+
+def presets(group: str) -> list[str]:
+    """The options of a config group (its files in ``conf/``; no ``*_schema``)."""
+    return sorted(path.stem for path in (CONFIG_DIR / group.lstrip("+")).glob("*.yaml"))
+
+
+def preset_error(group: str, option: str) -> ConfigurationError:
+    """``group=option`` names no preset: the presets, and the nearest."""
+    options = presets(group)
+    message = str(ParameterError(group, option, f"a preset: {', '.join(options)}"))
+    nearest = difflib.get_close_matches(str(option), options, n=1)
+    if nearest:
+        message += f"; did you mean {group}={nearest[0]}?"
+    return ConfigurationError(group, message)
+
+
+def check_choices(choices) -> None:
+    """Refuse an internal ``*_schema`` option chosen as a preset (``model=original_schema``)."""
+    for group, choice in choices.items():
+        if isinstance(choice, str) and choice.endswith("_schema") and "/" not in group:
+            raise preset_error(group, choice)
+
+
+# the sections whose keys are a schema's fields (``model``'s are the chosen law's)
+SECTIONS = {**GROUPS, "output": OutputConfig, "check": CheckConfig}
+
+
+def _schema_fields(cfg, section: str) -> set[str] | None:
+    """The settings of a section: its schema's fields (None where it has no schema)."""
+    if section == "model":
+        law = LAWS.get(OmegaConf.select(cfg, "model.name"))
+        return None if law is None else {spec.name for spec in fields(law_schema(law))}
+    return {spec.name for spec in fields(SECTIONS[section])} if section in SECTIONS else None
+
+
+def check_settings(cfg: DictConfig) -> None:
+    """Raise ``ConfigurationError`` for a key of ``cfg`` that is not a setting.
+
+    Hydra refuses a misspelt key unless it is added with ``+`` (``+solver.dtt=1``), which
+    the schemas cannot refuse; this does, naming the nearest setting.
+    """
+    top = [spec.name for spec in fields(Config)]
+    settings = [
+        f"{section}.{name}" for section in top for name in _schema_fields(cfg, section) or ()
+    ]
+    for key in cfg:
+        if key not in top:
+            raise not_a_setting(str(key), top, settings)
+    for section in top:
+        names = _schema_fields(cfg, section)
+        node = cfg.get(section)
+        if names is None or not isinstance(node, DictConfig):
+            continue
+        for key in node:
+            if key not in names:
+                model = OmegaConf.select(cfg, "model.name")
+                raise not_a_setting(f"{section}.{key}", names, settings, model)
+
+
+def not_a_setting(full_key: str, siblings, settings, model: str | None = None):
+    """The error of a key that is not a setting: ``solver.dtt is not a setting; did you
+    mean solver.dt?``. ``siblings`` are the settings of its section (or the sections, for
+    a key at the top), ``settings`` every ``section.name``; ``model`` the chosen law."""
+    parent, _, name = full_key.rpartition(".")
+    prefix = f"{parent}." if parent else ""
+    siblings = sorted(str(key) for key in siblings)
+    elsewhere = {}  # the settings of other sections, by name
+    for key in settings:
+        if key != full_key and not key.startswith(prefix or "\0"):
+            elsewhere.setdefault(key.rpartition(".")[2], key)
+    message = f"{full_key} is not a setting"
+    others = []
+    if parent == "model" and model is not None:  # another law's option
+        others = sorted(law for law, cls in LAWS.items() if name in {f.name for f in fields(cls)})
+    if others:
+        message += f" of model={model} (it is one of model={', model='.join(others)})"
+        return ConfigurationError(full_key, message)
+    # the nearest: a setting of its section spelt alike (or that begins with it), the
+    # same name in another section, a name spelt alike in another section
+    nearest = difflib.get_close_matches(name, siblings, n=1)
+    nearest = [prefix + key for key in nearest or [k for k in siblings if k.startswith(name)]]
+    if not nearest and name in elsewhere:
+        nearest = [elsewhere[name]]
+    nearest = nearest or [elsewhere[k] for k in difflib.get_close_matches(name, elsewhere, n=1)]
+    if nearest:
+        message += f"; did you mean {nearest[0]}?"
+    else:
+        message += f"; the settings of {parent}: " if parent else "; the sections: "
+        message += ", ".join(siblings)
+    return ConfigurationError(full_key, message)
+
+
+# what a value of a schema's field type must be, in the words of ParameterError
+_KINDS = {float: "a real number", int: "an integer", bool: "true or false", str: "a string"}
+
+
+def configuration_error(error: Exception) -> ConfigurationError:
+    """Hydra's or OmegaConf's error of a composition as one line naming the key."""
+    from hydra.errors import MissingConfigException
+    from omegaconf.errors import ConfigAttributeError, ConfigKeyError, ValidationError
+
+    cause = error.__cause__ if error.__cause__ is not None else error
+    full_key = getattr(cause, "full_key", None)
+    parent = getattr(cause, "parent_node", None)
+    reason = str(getattr(cause, "msg", "") or cause).splitlines()[0] if str(cause) else ""
+    if (
+        isinstance(cause, ConfigAttributeError | ConfigKeyError)
+        and full_key
+        and " not in " in reason
+    ):
+        root = parent._get_root() if parent is not None else None
+        siblings = [k for k in (parent or {}) if k != "hydra"]
+        settings = [] if root is None else _dotted_settings(root)
+        model = None if root is None else OmegaConf.select(root, "model.name", default=None)
+        return not_a_setting(full_key, siblings, settings, model)
+    if isinstance(cause, ValidationError) and full_key:
+        found = re.match(r"Value '(.*)' (of type|is not)", reason, re.DOTALL)
+        kind = _field_kind(getattr(cause, "object_type", None), str(getattr(cause, "key", "")))
+        if found and kind:
+            return ConfigurationError(
+                full_key, str(ParameterError(full_key, _value(found[1]), kind))
+            )
+        return ConfigurationError(full_key, f"{full_key}: {reason}")
+    if isinstance(error, MissingConfigException):
+        found = re.search(r"Could not find '([\w+]+)/([^']*)'", str(error))
+        if found and presets(found[1]):
+            return preset_error(*found.groups())
+    lines = []
+    for line in str(error).splitlines():
+        if line.startswith(("Config search path", "Available options")):
+            break
+        if line.strip() and not line.startswith("See https"):
+            lines.append(line.strip())
+    if error.__cause__ is not None and reason:
+        lines.append(reason)
+    message = ": ".join(lines[:1] + ["; ".join(lines[1:])] if len(lines) > 1 else lines)
+    return ConfigurationError("", message or type(error).__name__)
+
+
+def _dotted_settings(root) -> list[str]:
+    """``section.name`` of every setting of a composed configuration (``hydra`` aside)."""
+    return [
+        f"{section}.{name}"
+        for section, node in root.items_ex(resolve=False)
+        if section != "hydra" and isinstance(node, DictConfig)
+        for name in node
+    ]
+
+
+def _field_kind(schema, name: str) -> str | None:
+    """What a value of field ``name`` of the dataclass ``schema`` must be, or None."""
+    if not dataclasses.is_dataclass(schema):
+        return None
+    types = {spec.name: spec.type for spec in fields(schema)}
+    return _KINDS.get(types.get(name))
+
+
+def _value(text: str):
+    """The value of an override as YAML reads it (2.5, not '2.5'), else its text."""
+    import yaml
+
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
 
 
 def section(cfg: DictConfig, name: str) -> dict:

@@ -46,7 +46,7 @@ from .checks import (
     candidates,
     determination,
 )
-from .config import drillstring_from_config, section
+from .config import check_settings, drillstring_from_config, section
 from .executors import WorkersDied, run_unordered
 from .laws import BitRockLaw, make_law
 from .numerics.layout import M_STEPS
@@ -330,6 +330,7 @@ def _warn_of_ignored_settings(slices) -> None:
 
 def sweep_spec(cfg: DictConfig) -> SweepSpec:
     """Validate a composed config whole and turn it into a ``SweepSpec``."""
+    check_settings(cfg)  # a key added with + that is not a setting
     drillstring = drillstring_from_config(cfg.drillstring)
     model = section(cfg, "model")
     law = make_law(model.pop("name"), **model)

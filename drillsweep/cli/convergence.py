@@ -14,24 +14,41 @@ from ..convergence import chip_resolved_errors, compare, write_report
 from ..validation import check_integer, check_real
 
 
-def main(argv=None) -> None:
-    from ..config import compose_config
-    from ..sweep import sweep_map
-
+def parser() -> argparse.ArgumentParser:
+    """The command line's arguments; the step and the tolerances default to the
+    configuration's (``solver.dt``, ``check.amplitude_tolerance``, ``check.fraction_tolerance``)."""
     parser = argparse.ArgumentParser(prog="drillsweep convergence", description=__doc__)
     parser.add_argument("--models", nargs="+", default=["original", "improved"])
     parser.add_argument("--n", type=int, default=60, help="grid points per axis")
     parser.add_argument("--halvings", type=int, default=3, help="dt/2, ..., dt/2**halvings")
-    parser.add_argument("--dt", type=float, default=1e-3, help="the step compared [s]")
-    parser.add_argument("--rel", type=float, default=0.03, help="amplitude tolerance")
-    parser.add_argument("--fractions", type=float, default=0.03, help="fraction tolerance")
+    parser.add_argument("--dt", type=float, help="the step compared [s] (default: solver.dt)")
+    parser.add_argument(
+        "--rel", type=float, help="amplitude tolerance (default: check.amplitude_tolerance)"
+    )
+    parser.add_argument(
+        "--fractions", type=float, help="fraction tolerance (default: check.fraction_tolerance)"
+    )
     parser.add_argument("--maps", default="results/sweep/convergence")
     parser.add_argument("--output", default="results/convergence.json")
     parser.add_argument("--figure", default="docs/figures/convergence", help="without suffix")
     parser.add_argument("overrides", nargs="*", help="further sweep overrides (key=value)")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv=None) -> None:
+    from ..config import compose_config
+    from ..sweep import sweep_map
+
+    args = parser().parse_args(argv)
     check_integer("--n", args.n, lower=2)
     check_integer("--halvings", args.halvings, lower=1, upper=6)
+    # every model's configuration, composed before any sweep (a bad override is refused
+    # at once); the step and the tolerances not given are the configured ones
+    configs = {model: compose_config(f"model={model}", *args.overrides) for model in args.models}
+    first = configs[args.models[0]]
+    args.dt = first.solver.dt if args.dt is None else args.dt
+    args.rel = first.check.amplitude_tolerance if args.rel is None else args.rel
+    args.fractions = first.check.fraction_tolerance if args.fractions is None else args.fractions
     check_real("--dt", args.dt, lower=0.0, lower_open=True, unit="s")
     check_real("--rel", args.rel, lower=0.0, lower_open=True)
     check_real("--fractions", args.fractions, lower=0.0, lower_open=True)
@@ -58,7 +75,7 @@ def main(argv=None) -> None:
             )
         # the first map with its kick perturbed as the label check perturbs it: which
         # cells' metrics the model itself determines
-        check = compose_config(f"model={model}", *args.overrides).check
+        check = configs[model].check
         kick = float(maps[0].attrs["solver_kick"]) * (1.0 + float(check.kick_perturbation))
         print(f"{model}: sweeping at dt = {args.dt * 1e3:g} ms with the kick {kick!r}", flush=True)
         perturbed = sweep_map(

@@ -41,12 +41,11 @@ def _summary(argv) -> None:
 
 
 def _presets(argv) -> None:
-    from ..config import CONFIG_DIR
+    from ..config import CONFIG_DIR, presets
 
-    for group in sorted(p for p in CONFIG_DIR.iterdir() if p.is_dir()):
-        options = sorted(f.stem for f in group.glob("*.yaml"))
-        prefix = "+" if group.name == "experiment" else ""
-        print(f"{prefix}{group.name}: {', '.join(options)}")
+    for group in sorted(p.name for p in CONFIG_DIR.iterdir() if p.is_dir()):
+        prefix = "+" if group == "experiment" else ""
+        print(f"{prefix}{group}: {', '.join(presets(group))}")
 
 
 def _plot(argv) -> None:
@@ -94,47 +93,94 @@ def main(argv=None) -> None:
     sweep_main()
 
 
-def _check_composition(argv) -> None:
-    """Compose the overrides of a single run first, so that a misspelt key, an unknown
-    preset or a value of the wrong type is one line and exit status 2, as any other bad
-    input (Hydra's own report is several lines and status 1). Runs with Hydra's flags or
-    ``hydra.*`` overrides, and multiruns, are left to Hydra."""
-    if any(arg.startswith(("-", "hydra.", "+hydra")) for arg in argv):
-        return
-    from hydra.errors import HydraException
+# Hydra's flags after which it does not compose and run the configuration as given:
+# help, shell completion, another config directory or file, a rerun of a pickled job
+_HYDRA_OWN = (
+    "help",
+    "hydra_help",
+    "info",
+    "shell_completion",
+    "config_path",
+    "config_name",
+    "config_dir",
+    "experimental_rerun",
+)
+# a multirun of up to this many jobs has each composed first (about 0.2 s each); of a
+# larger one, this many jobs that take the values of every swept key in turn
+MAX_CHECKED_JOBS = 32
 
-    from ..config import compose_config
+
+def _check_composition(argv) -> None:
+    """Compose the configuration of every job first, so that a misspelt key, an unknown
+    preset or a value of the wrong type is one line and exit status 2, as any other bad
+    input (Hydra's own report is several lines and status 1), before anything runs."""
+    from ..config import compose_configs
 
     try:
-        compose_config(*argv)
-    except HydraException as error:
-        unknown = _unknown_preset(str(error))
-        if unknown is not None:
-            print(f"drillsweep: invalid configuration: {unknown}", file=sys.stderr)
-            sys.exit(2)
-        message = str(error).split("Config search path")[0]
-        if error.__cause__ is not None:  # the reason, e.g. the value's type
-            message += f": {str(error.__cause__).splitlines()[0]}"
-        message = " ".join(message.split())
-        print(f"drillsweep: invalid configuration: {message}", file=sys.stderr)
+        jobs = _jobs(argv)
+        if jobs:
+            compose_configs(jobs)
+    except ParameterError as error:
+        print(f"drillsweep: invalid configuration: {error}", file=sys.stderr)
         sys.exit(2)
 
 
-def _unknown_preset(message: str) -> str | None:
-    """Hydra's "Could not find 'GROUP/OPTION'" as the one line every bad input gets,
-    naming the presets of the group (not the internal ``*_schema`` options)."""
-    import re
+def _jobs(argv) -> list[list[str]] | None:
+    """The overrides of each job the command line runs (one, or a multirun's), or None
+    where Hydra is to read the command line itself (its help, another config, a sweep
+    over a glob of presets)."""
+    import contextlib
+    import io
 
-    from ..config import CONFIG_DIR
+    from hydra._internal.utils import get_args_parser
 
-    found = re.search(r"Could not find '([\w+]+)/([^']*)'", message)
-    if found is None:
+    try:
+        with contextlib.redirect_stderr(io.StringIO()):  # Hydra reports a bad flag itself
+            args = get_args_parser().parse_args(argv)
+    except SystemExit:
         return None
-    group, option = found.groups()
-    presets = sorted(f.stem for f in (CONFIG_DIR / group.lstrip("+")).glob("*.yaml"))
-    if not presets:
+    if any(getattr(args, name, None) for name in _HYDRA_OWN):
         return None
-    return str(ParameterError(group, option, f"a preset: {', '.join(presets)}"))
+    if not args.multirun:
+        return [args.overrides]
+    if any("glob(" in override for override in args.overrides):
+        return None  # expanded by Hydra's config loader
+    return _multirun_jobs(args.overrides)
+
+
+def _multirun_jobs(overrides: list[str]) -> list[list[str]]:
+    """The jobs of a multirun (Hydra's basic sweeper), or where they are more than
+    ``MAX_CHECKED_JOBS``, as many jobs that take the values of every swept key in turn
+    (the others at their first value)."""
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import HydraException
+
+    from ..config import configuration_error
+
+    try:
+        parsed = OverridesParser.create().parse_overrides(overrides)
+        jobs = BasicSweeper.split_arguments(parsed, None)[0]
+    except HydraException as error:
+        raise configuration_error(error) from error
+    if len(jobs) <= MAX_CHECKED_JOBS:
+        return jobs
+    choices = []  # the values of each override, as the basic sweeper writes them
+    for override in parsed:
+        key = override.get_key_element()
+        if override.is_sweep_override():
+            choices.append([f"{key}={value}" for value in override.sweep_string_iterator()])
+        else:
+            choices.append([f"{key}={override.get_value_element_as_str()}"])
+    first = [values[0] for values in choices]
+    varied = [first]  # the second value of each swept key, then the third, ...
+    for n in range(1, max(len(values) for values in choices)):
+        varied += [
+            [*first[:k], values[n], *first[k + 1 :]]
+            for k, values in enumerate(choices)
+            if n < len(values)
+        ]
+    return varied[:MAX_CHECKED_JOBS]
 
 
 if __name__ == "__main__":

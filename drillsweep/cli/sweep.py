@@ -56,9 +56,9 @@ def _refuse_schemas() -> None:
     """The internal ``*_schema`` options are not presets: refuse ``model=original_schema``."""
     from hydra.core.hydra_config import HydraConfig
 
-    for group, choice in HydraConfig.get().runtime.choices.items():
-        if isinstance(choice, str) and choice.endswith("_schema") and "/" not in group:
-            raise ParameterError(group, choice, "a preset (drillsweep presets lists them)")
+    from ..config import check_choices
+
+    check_choices(HydraConfig.get().runtime.choices)
 
 
 def _fail(message: str, status: int) -> None:
