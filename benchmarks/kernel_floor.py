@@ -53,8 +53,8 @@ from report import best_of, write_section
 
 from drillsweep.laws import make_law
 from drillsweep.numerics.delay import delayed_position
+from drillsweep.numerics.jit import CONTRACT
 from drillsweep.numerics.layout import M_STEPS
-from drillsweep.numerics.statistics import CONTRACT
 from drillsweep.outputs import LABEL_NAMES
 from drillsweep.solver import Simulator, SolverOptions
 from drillsweep.sweep import compute_host

@@ -19,7 +19,9 @@ from .labels import classify
 from .laws import LAWS, BitRockLaw, OriginalLaw, StationaryDrilling, law_option_names, make_law
 from .numerics import breaks, layout
 from .numerics import kernel as numerics_kernel
-from .numerics.kernel import compile_kernel, kernel_for
+from .numerics.cache import compile_kernel
+from .numerics.contacts import REST_TORQUES
+from .numerics.kernel import kernel_for
 from .outputs import (
     LABEL_NAMES,
     METRIC_NAMES,
@@ -37,7 +39,6 @@ DEPTH_FORMULATIONS = tuple(numerics_kernel.FORMULATIONS)
 # the methods of coarse steps (the kernel also takes None for the integrator's own)
 COARSE_METHODS = tuple(method for method in numerics_kernel.COARSE_METHODS if method)
 # the readings of T_f H(U̇) in eq. 8 for a bit at axial rest (numerics/contacts.py)
-REST_TORQUES = ("proportional", "full")
 SETTLE_BLOCKS_PER_WINDOW = 100  # check intervals per window at most, with settle_stop
 
 
@@ -105,7 +106,7 @@ class SolverOptions:
             raise ParameterError("solver.window", self.window, "at least 10 steps", "s")
         check_choice("solver.integrator", self.integrator, INTEGRATORS)
         check_choice("solver.depth_of_cut", self.depth_of_cut, DEPTH_FORMULATIONS)
-        check_choice("solver.rest_torque", self.rest_torque, REST_TORQUES)
+        check_choice("solver.rest_torque", self.rest_torque, tuple(REST_TORQUES))
         # Φ̇(0+) and U̇(0+) relative to Ω0 and V0 (a forced lift-off needs U̇ of -50 V0);
         # far beyond these, every run diverges
         check_real("solver.kick", self.kick, lower=0.0, upper=10.0)
@@ -352,7 +353,7 @@ class Simulator:
         par[layout.P_DT] = opts.dt
         par[layout.P_KICK] = opts.kick
         par[layout.P_AXIAL_KICK] = opts.axial_kick
-        par[layout.P_REST_PROPORTIONAL] = float(opts.rest_torque == "proportional")
+        par[layout.P_REST_PROPORTIONAL] = REST_TORQUES[opts.rest_torque]
         par[layout.P_EARLY_TOL] = opts.early_stop_tolerance
         par[layout.P_ITER_TOL] = opts.iteration_tolerance
         par[layout.P_SETTLE_TOL] = opts.settle_tolerance

@@ -767,7 +767,7 @@ def test_the_surfaces_exact_moves_give_the_look_ups_they_replace():
     from numba import njit
 
     from drillsweep.numerics import kernel, linear_acceleration, surface
-    from drillsweep.numerics.statistics import CONTRACT
+    from drillsweep.numerics.jit import CONTRACT
     from drillsweep.solver import Simulator
 
     law = ImprovedLaw()

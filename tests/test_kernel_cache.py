@@ -2,15 +2,19 @@
 
 The key must change with every source the compiled code comes from, never with what
 only the labels read, and a second process must load the kernel, not compile it.
+numba's internals the cache relies on are checked by name, so that a numba release
+that changes them fails here, loudly, instead of compiling every kernel in every run.
 """
 
 import os
 import subprocess
 import sys
 
-from drillsweep import sweep
+import pytest
+from numba.core.caching import FunctionCache
+
 from drillsweep.laws import ImprovedLaw, OriginalLaw
-from drillsweep.numerics import kernel
+from drillsweep.numerics import cache, kernel
 from drillsweep.solver import Simulator
 
 
@@ -20,34 +24,47 @@ def test_each_configuration_has_a_kernel_of_its_own_with_its_own_key():
         for integrator in kernel.INTEGRATORS:
             for formulation in kernel.FORMULATIONS:
                 dispatcher = kernel.kernel_for(law.parts, integrator, formulation, law.kernel_key())
-                keys.add(dispatcher._cache._key)
+                keys.add(cache.cache_key(dispatcher))
     assert len(keys) == 3 * len(kernel.INTEGRATORS) * len(kernel.FORMULATIONS)
 
-    assert all(key.endswith(kernel._parts_digest(OriginalLaw().parts)) for key in keys if
+    assert all(key.endswith(cache.parts_digest(OriginalLaw().parts)) for key in keys if
                key.startswith("original/"))  # fmt: skip
 
 
 def test_the_digest_follows_every_source_of_the_compiled_code(tmp_path):
-    sources = sorted(kernel._DIGESTED)
     copies = []
-    for path in sources:
+    for path in cache.DIGESTED_FILES:
         copy = tmp_path / path.parent.name / path.name
         copy.parent.mkdir(exist_ok=True)
         copy.write_bytes(path.read_bytes())
         copies.append(copy)
-    assert kernel._digest(copies) == kernel.PACKAGE_DIGEST
+    assert cache.digest_files(copies) == cache.PACKAGE_DIGEST
     for copy in copies:  # one byte more in any source: another digest
         original = copy.read_bytes()
         copy.write_bytes(original + b"\n")
-        assert kernel._digest(copies) != kernel.PACKAGE_DIGEST, copy.name
+        assert cache.digest_files(copies) != cache.PACKAGE_DIGEST, copy.name
         copy.write_bytes(original)
 
 
-def test_the_label_rules_are_not_part_of_the_numerics_digest():
-    root = sweep.Path(sweep.__file__).parent
-    covered = {p.resolve() for pattern in sweep.NUMERICS_SOURCES for p in root.glob(pattern)}
-    assert (root / "labels.py").resolve() not in covered
-    assert (root / "numerics" / "kernel.py").resolve() in covered
+def test_the_digest_covers_the_numerics_and_not_the_label_rules():
+    names = {f"{path.parent.name}/{path.name}" for path in cache.DIGESTED_FILES}
+    assert {"numerics/kernel.py", "numerics/steps.py", "numerics/jit.py", "laws/base.py"} <= names
+    assert "drillsweep/outputs.py" in names
+    assert "drillsweep/labels.py" not in names
+
+
+def test_numbas_internals_that_the_cache_uses_are_there():
+    cache.check_private_api()  # the installed numba: no error
+
+
+def test_a_change_of_numbas_internals_fails_loudly(monkeypatch):
+    monkeypatch.setattr(cache, "PRIVATE_API", (*cache.PRIVATE_API, (FunctionCache, "_gone")))
+    with pytest.raises(RuntimeError, match="FunctionCache._gone"):
+        cache.check_private_api()
+    monkeypatch.undo()
+    monkeypatch.setattr(FunctionCache, "_index_key", lambda self, signature: None)
+    with pytest.raises(RuntimeError, match="_index_key"):
+        cache.check_private_api()
 
 
 def test_a_second_process_loads_the_kernel_instead_of_compiling_it(tmp_path):
@@ -86,6 +103,7 @@ for model in ("original", "improved"):
 """
 
 
+@pytest.mark.slow  # four kernels compiled twice, from empty caches
 def test_results_do_not_depend_on_the_order_in_which_functions_were_compiled(tmp_path):
     # two processes with empty caches: one compiles the helpers that the kernel calls on
     # their own first (as a test of a part would), the other does not; the kernel must

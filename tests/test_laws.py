@@ -7,7 +7,6 @@ with c = 1 its map is the original law's, cell for cell, and with another c its
 unperturbed drilling is its own equilibrium and its linear theory is its own.
 """
 
-import types
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,7 +19,12 @@ from numba import njit
 from drillsweep import DrillString, rightmost_root, simulate, stationary_drilling
 from drillsweep.config import register_law_config
 from drillsweep.laws import LAWS, BitRockLaw, original, register_law
-from drillsweep.laws.base import inverse_of_eq10, linear_cutting_coupling, scaled_eq2_state
+from drillsweep.laws.base import (
+    inverse_of_eq10,
+    linear_cutting_coupling,
+    replace_parts,
+    scaled_eq2_state,
+)
 from drillsweep.sweep import run
 
 L_COEFFICIENT = original.N_LAW_PAR
@@ -39,7 +43,7 @@ class ToyLaw(BitRockLaw):
     coefficient: float = 1.5
 
     name = "toy"
-    parts = types.SimpleNamespace(**{**vars(original.PARTS), "factors": toy_factors})
+    parts = replace_parts(original.PARTS, factors=toy_factors)
 
     def kernel_parameters(self, drillstring, dt):
         lp = original.law_parameters(drillstring, original.N_LAW_PAR + 1)

@@ -6,15 +6,15 @@ mirrored by its config group ``conf/model/<name>.yaml``) that owns everything ab
 * ``kernel_parameters(drillstring, dt)``: its constants for the kernel at step ``dt``
   [s], a float array whose layout the law's own kernel functions read, and its per-row
   table (shape (7, K); a law without rows returns a (7, 1) table it never reads);
-* ``parts``: a namespace of numba functions the kernel is assembled from (below);
+* ``parts``: its kernel functions, a ``LawParts`` (below), made by ``law_parts``;
 * ``stationary(drillstring, rotation_speed, feed_velocity)``: its stationary state;
 * ``feed_from_weight_on_bit``: the inverse of its weight-on-bit relation (eq. 10);
 * ``coupling(drillstring, ratio)``: the matrix G of its linearisation about the
   stationary state (``linear_stability.py``), or ``None`` where it has none.
 
-The kernel functions (``parts``), all numba ``njit(inline="always")`` and compiled into
-the kernel assembled for the law (``numerics/kernel.py``), so that the step loop has no
-branch on the law:
+The kernel functions (``parts``), all pieces of the step loop (``numerics/jit.py``)
+inlined into the kernel assembled for the law (``numerics/kernel.py``), so that the step
+loop has no branch on the law:
 
 * ``switching(d, v, w, stick, rest)``: which terms act, (cutting torque on, friction
   torque sign, cutting weight on, friction weight on), from the Heaviside and sign
@@ -39,16 +39,51 @@ branch on the law:
   is a float array of shape (3, K) that the kernel's caller allocates and the law's
   functions alone read: the improved law's row phases, scratch and pending advance);
 * ``STEP_AVERAGED``: whether the factors depend on the angle turned in the step (the
-  implicit step then predicts it before the look-up, see ``linear_acceleration.py``).
+  implicit step then predicts it before the look-up, see ``linear_acceleration.py``);
+* ``forces(par, lp, t, u, d, f_t, f_w, branches, stick, rest)``: ``bit_forces`` with the
+  friction torque of a bit turning at axial rest read as ``solver.rest_torque`` says
+  (``numerics.contacts.make_forces``); ``law_parts`` makes it from the two above.
 """
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, fields
+from typing import NamedTuple
 
 import numpy as np
 
+from ..numerics.contacts import make_forces
 from ..parameters import DrillString
 from ..validation import check_real
+
+
+class LawParts(NamedTuple):
+    """The kernel-side contract of a bit-rock law: its kernel functions (module
+    docstring) and whether its factors are step-averaged."""
+
+    start_phases: Callable
+    switching: Callable
+    bit_forces: Callable
+    holding_limits: Callable
+    cutting_per_depth: Callable
+    factors: Callable
+    factors_are_steady: Callable
+    advance: Callable
+    STEP_AVERAGED: bool
+    forces: Callable
+
+
+def law_parts(**parts) -> LawParts:
+    """A law's ``LawParts`` from its kernel functions (every field but ``forces``, which
+    is made here, once per law, from its ``bit_forces`` and ``holding_limits``)."""
+    forces = make_forces(parts["bit_forces"], parts["holding_limits"])
+    return LawParts(**parts, forces=forces)
+
+
+def replace_parts(parts: LawParts, **changes) -> LawParts:
+    """``parts`` with some kernel functions replaced (``forces`` made anew)."""
+    fields_ = {name: getattr(parts, name) for name in LawParts._fields if name != "forces"}
+    return law_parts(**{**fields_, **changes})
 
 
 @dataclass(frozen=True)

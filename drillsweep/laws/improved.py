@@ -47,16 +47,21 @@ force.
 """
 
 import math
-import types
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from ..numerics.jit import part
 from ..parameters import DrillString
 from ..validation import check_choice, check_integer, check_real
 from . import original
-from .base import BitRockLaw, inverse_of_eq10, linear_cutting_coupling, scaled_eq2_state
+from .base import (
+    BitRockLaw,
+    inverse_of_eq10,
+    law_parts,
+    linear_cutting_coupling,
+    scaled_eq2_state,
+)
 
 SAWTOOTH_SHAPES = ("sawtooth", "unity")
 STATIONARY_STATES = ("mean_force", "eq2")
@@ -68,7 +73,7 @@ N_LAW_PAR = L_PEAK + 2
 STEADY_MARGIN = 1.1
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def sawtooth_integral(progress, advance):
     """Twice the integral of frac(x) for x from ``progress`` (in [0, 1)) to ``progress + advance``.
 
@@ -82,37 +87,37 @@ def sawtooth_integral(progress, advance):
     return whole + (frac - progress) * (frac + progress)
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def sawtooth_value(progress):
     """S at phase ``progress``: frac(x) is the phase itself."""
     return progress
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def sawtooth_mean_integral(advance):
     """Twice the integral of S's mean (1/2) over an advance: the advance itself."""
     return advance
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def unity_mean_integral(advance):
     """Twice the integral of S ≡ 1 over an advance."""
     return 2.0 * advance
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def unity_integral(progress, advance):
     """Twice the integral of S ≡ 1 over an advance: 2 × advance."""
     return 2.0 * advance
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def unity_value(progress):
     """S ≡ 1."""
     return 1.0
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def _row_sums(rows, torque_row, weight_row, phases):
     """(Σ_k rows[torque_row, k] phases[1, k], Σ_k rows[weight_row, k] phases[1, k]).
 
@@ -138,7 +143,7 @@ def _row_sums(rows, torque_row, weight_row, phases):
 def _row_parts(integral, value, step_averaged, step_mean):
     """The kernel functions of the rows for a sawtooth shape (integral and value of S)."""
 
-    @njit(inline="always", error_model="numpy")
+    @part(python=False)
     def factors(lp, rows, phases, turned, depth):
         """Row-averaged factors (torque, weight) over a step that turned ``turned`` rad.
 
@@ -192,7 +197,7 @@ def _row_parts(integral, value, step_averaged, step_mean):
         inv_scale = peak * (depth / turned)
         return inv_scale * torque, inv_scale * weight
 
-    @njit(inline="always", error_model="numpy")
+    @part(python=False)
     def factors_are_steady(lp, rows, turned, depth):
         """Whether a step of dt that turns ``turned`` rad from a depth of cut ``depth``
         takes every row's S mean whole, with a margin (``STEADY_MARGIN``): ``factors``
@@ -205,7 +210,7 @@ def _row_parts(integral, value, step_averaged, step_mean):
             and lp[L_RESOLVED] * (turned * (1.0 / depth)) * rows[6, 0] >= 2.0 * STEADY_MARGIN
         )
 
-    return types.SimpleNamespace(
+    return law_parts(
         start_phases=start_phases,
         switching=original.switching,
         bit_forces=original.bit_forces,
@@ -218,7 +223,7 @@ def _row_parts(integral, value, step_averaged, step_mean):
     )
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def start_phases(lp, rows, phases):
     """Every row's phase at t = 0: one half, where S equals its mean.
 
@@ -239,7 +244,7 @@ def start_phases(lp, rows, phases):
 PENDING_CHIPS = 100.0
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def advance(lp, rows, phases, turned, depth):
     """Move the rows' phases on by the angle turned forward in an accepted step.
 
@@ -259,7 +264,7 @@ def advance(lp, rows, phases, turned, depth):
         settle(rows, phases)
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def settle(rows, phases):
     """Move each row's phase (``phases[0]``) on by the advance ``advance`` kept."""
     pending = phases[2, 0]

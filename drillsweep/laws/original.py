@@ -13,15 +13,20 @@ logic at its end (``numerics/contacts.py``), where a bit at rest takes the set-v
 reaction (``holding_limits``).
 """
 
-import types
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from ..numerics.contacts import in_contact
+from ..numerics.jit import part
 from ..parameters import DrillString
-from .base import BitRockLaw, inverse_of_eq10, linear_cutting_coupling, scaled_eq2_state
+from .base import (
+    BitRockLaw,
+    inverse_of_eq10,
+    law_parts,
+    linear_cutting_coupling,
+    scaled_eq2_state,
+)
 
 # layout of the law's kernel parameters
 L_KW, L_KTC, L_WF, L_TF = 0, 1, 2, 3  # W_c / d [N/m], T_c / d [N], W_f [N], T_f [N m]
@@ -41,7 +46,7 @@ def law_parameters(drillstring: DrillString, size: int = N_LAW_PAR) -> np.ndarra
 # ---- kernel functions --------------------------------------------------------------
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def switching(d, v, w, stick, rest):
     """(cutting torque on, friction torque sign, cutting weight on, friction weight on).
 
@@ -65,7 +70,7 @@ def switching(d, v, w, stick, rest):
     return cut_t, fric_t, cut_w, fric_w
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def bit_forces(lp, d, f_torque, f_weight, branches):
     """(weight on bit [N], torque on bit [N m]) of the switched terms of eqs. 7-8."""
     cut_t, fric_t, cut_w, fric_w = branches
@@ -74,7 +79,7 @@ def bit_forces(lp, d, f_torque, f_weight, branches):
     return weight, torque
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def holding_limits(lp, d, f_torque, f_weight):
     """For a bit at rest in contact: what the rock can resist.
 
@@ -84,37 +89,37 @@ def holding_limits(lp, d, f_torque, f_weight):
     return lp[L_KTC] * d * f_torque + lp[L_TF], lp[L_TF], lp[L_KW] * d * f_weight, lp[L_WF]
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def cutting_per_depth(lp):
     """(W_c / d, T_c / d): the cutting forces are these times d and the law's factors."""
     return lp[L_KW], lp[L_KTC]
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def factors(lp, rows, phases, turned, depth):
     """Eq. 2 has no factor: (1, 1)."""
     return 1.0, 1.0
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def factors_are_steady(lp, rows, turned, depth):
     """Eq. 2's factors are constant: always."""
     return True
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def advance(lp, rows, phases, turned, depth):
     """Eq. 2 carries no phase."""
     return
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def start_phases(lp, rows, phases):
     """Eq. 2 carries no phase."""
     return
 
 
-PARTS = types.SimpleNamespace(
+PARTS = law_parts(
     start_phases=start_phases,
     switching=switching,
     bit_forces=bit_forces,

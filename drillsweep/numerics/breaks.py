@@ -20,7 +20,7 @@ it) in a ring of ``EVENT_SLOTS`` slots, a scratch array its caller allocates
 ahead (the largest angle of the overwritten events is kept), the step is refused.
 """
 
-from numba import njit
+from .jit import part
 
 EVENT_SLOTS = 32  # events remembered
 EVENT_LEVELS = 2  # images of an event (one per blade sector) that coarse steps avoid
@@ -28,7 +28,7 @@ KICK_LEVELS = 4  # images of the kick at t = 0 that they avoid
 EVENT_FIELDS = 2  # each slot: the lower and upper angle of the event [rad]
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def record(events, count, lost_hi, angle_before, angle_after):
     """Record an event between two stored steps at these angles; (the new count, the
     largest upper angle of the events the ring has overwritten, ``lost_hi`` before)."""
@@ -40,13 +40,13 @@ def record(events, count, lost_hi, angle_before, angle_after):
     return count + 1, lost_hi
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def changes_sign_class(x_before, x_after):
     """Whether x moved between negative, zero and positive (a reversal, a stop or a start)."""
     return (x_before > 0.0) != (x_after > 0.0) or (x_before < 0.0) != (x_after < 0.0)
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def meets_break(events, count, lost_hi, angle_start, angle_end, kick_angle, sector, margin):
     """Whether a step turning from ``angle_start`` to ``angle_end`` (widened by ``margin``
     on each side) meets an image, one to a few blade sectors ``sector`` on, of the kick

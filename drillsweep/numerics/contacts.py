@@ -22,12 +22,14 @@ smooth phases intact. What the rock can resist comes from the law
 (``holding_limits``), passed in as ``limits``.
 """
 
-from numba import njit
-
+from .jit import NO, YES, part
 from .layout import P_CA, P_DT, P_KA, P_KT, P_OMEGA0, P_REST_PROPORTIONAL, P_V0, P_W0
 
+# solver.rest_torque: the value of par[P_REST_PROPORTIONAL] each reading sets
+REST_TORQUES = {"proportional": 1.0, "full": 0.0}
 
-def make_forces(law):
+
+def make_forces(bit_forces, holding_limits):
     """The law's bit-rock forces in the contact modes, with the rest-torque reading.
 
     ``forces(par, lp, t, u, d, f_t, f_w, branches, stick, rest)`` is the law's
@@ -35,9 +37,8 @@ def make_forces(law):
     ``branches[1]`` (sgn Φ̇ times H(U̇)) is scaled by the flats' share α when
     ``par[P_REST_PROPORTIONAL]`` is set.
     """
-    bit_forces, holding_limits = law.bit_forces, law.holding_limits
 
-    @njit(inline="always", error_model="numpy")
+    @part(python=False)
     def forces(par, lp, t, u, d, f_t, f_w, branches, stick, rest):
         if rest and not stick and par[P_REST_PROPORTIONAL] != 0.0 and branches[1] != 0.0:
             share = flats_share(par, holding_limits(lp, d, f_t, f_w), t, u, d)
@@ -47,7 +48,7 @@ def make_forces(law):
     return forces
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def in_contact(d, rest):
     """Whether the bit touches the rock: d > 0, or d = 0 at axial rest (H(0) = 1 then).
 
@@ -63,7 +64,7 @@ def in_contact(d, rest):
     return d > 0.0 or (rest and d == 0.0)
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def _static_balance(par, t, u, phi, v, d, limits, stick, rest):
     """Driving torque, torque capacities and axial force on a bit at rest.
 
@@ -83,7 +84,7 @@ def _static_balance(par, t, u, phi, v, d, limits, stick, rest):
     return drive, cap_fwd, cap_bwd, axial
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def _holds(axial, stick, limits):
     """Whether the rock holds a bit at axial rest: the axial force without the wear-flat
     term pushes down, by no more than W_f unless the bit is stuck (then the rock carries
@@ -91,7 +92,7 @@ def _holds(axial, stick, limits):
     return axial >= 0.0 and (stick or axial <= limits[3])
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def _at_crossing(x0, rate0, rate1, dt):
     """Where x stands when its rate, linear over the step, crosses zero from ``rate0``
     to ``rate1`` (a rate that starts at zero crosses at the start)."""
@@ -99,7 +100,7 @@ def _at_crossing(x0, rate0, rate1, dt):
     return x0 + 0.5 * frac * dt * rate0
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def flats_share(par, limits, t, u, d):
     """α: the share of W_f that the wear flats carry to hold a bit at axial rest.
 
@@ -108,11 +109,11 @@ def flats_share(par, limits, t, u, d):
     """
     if limits[3] <= 0.0:
         return 1.0
-    _, _, _, held = _static_balance(par, t, u, 0.0, 0.0, d, limits, False, True)
+    _, _, _, held = _static_balance(par, t, u, 0.0, 0.0, d, limits, NO, YES)
     return min(max(held / limits[3], 0.0), 1.0)
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def resolve(par, limits, t1, u0, v0, p0, w0, u1, v1, p1, w1, d1, stick, rest, stops):
     """Enter or leave stick and rest at the end of a step.
 
@@ -155,7 +156,7 @@ def resolve(par, limits, t1, u0, v0, p0, w0, u1, v1, p1, w1, d1, stick, rest, st
         u1 = _at_crossing(u0, v0, v1, dt)
         v1 = 0.0
         drive, cap_fwd, cap_bwd, axial = _static_balance(
-            par, t1, u1, p1, 0.0, d1, limits, stick, False
+            par, t1, u1, p1, 0.0, d1, limits, stick, NO
         )
         rest = _holds(axial, stick, limits)
         reverses = False  # the crossing is settled: the bit stopped at it
@@ -184,7 +185,7 @@ def resolve(par, limits, t1, u0, v0, p0, w0, u1, v1, p1, w1, d1, stick, rest, st
     return u1, v1, p1, w1, stick, rest, changed
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def far_from_switches(v, a_u, w, a_phi, d, d_margin, h):
     """Whether a state in contact, neither stuck nor at rest, stays clear of every switch
     of the contact laws for a time ``2h`` at its present accelerations: U̇ and Φ̇ keep
@@ -195,7 +196,7 @@ def far_from_switches(v, a_u, w, a_phi, d, d_margin, h):
     return d > d_margin and v * (v + 2.0 * h * a_u) > 0.0 and w * (w + 2.0 * h * a_phi) > 0.0
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def keeps_sign(v0, a0, a1, h):
     """Whether ẋ = v₀ + τ a₀ + τ² (a₁ − a₀)/(2h), the velocity of a step whose
     acceleration is linear from a₀ to a₁, keeps the sign of v₀ for 0 ≤ τ ≤ h: it can

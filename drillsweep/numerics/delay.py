@@ -17,8 +17,7 @@ whether a look-up moved along its derivatives to an angle of the same piece is e
 
 import math
 
-from numba import njit
-
+from .jit import part
 from .layout import P_BLADES, P_DT, P_OMEGA0, P_PHI0, P_V0
 
 NAME = "delay"
@@ -27,7 +26,7 @@ NAME = "delay"
 EXACT_MOVE = False
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def history_value(j, positions, velocities, dt, slope, offset):
     """Position and velocity at step ``j``; analytic uniform drilling for j < 0."""
     if j >= 0:
@@ -35,7 +34,7 @@ def history_value(j, positions, velocities, dt, slope, offset):
     return offset + slope * j * dt, slope
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def hermite(p0, v0, p1, v1, h, theta):
     """The cubic Hermite interpolant of values p and rates v at an interval's ends, at
     the fraction ``theta`` of the interval of length h."""
@@ -49,7 +48,7 @@ def hermite(p0, v0, p1, v1, h, theta):
     )
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def _hermite_slope(p0, v0, p1, v1, h, theta):
     t2 = theta * theta
     return (
@@ -60,7 +59,7 @@ def _hermite_slope(p0, v0, p1, v1, h, theta):
     )
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def delayed_position(
     target_angle,
     i,
@@ -147,7 +146,7 @@ def delayed_position(
     return hermite(u0, uv0, u1, uv1, h, theta), j, theta, 0.0, 0.0, False
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def start(par, surface):
     """The lag index of uniform drilling, −t_n0/dt; no surface to track."""
     n = par[P_BLADES]
@@ -155,7 +154,7 @@ def start(par, surface):
     return j_lag, 0, 0.0
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def depth(
     par, pos, vel, ang, spd, surface, i, t1, u1, v1, phi1, w1, h, j_start, lower_node, lower_old
 ):  # fmt: skip
@@ -196,7 +195,7 @@ def depth(
     return n * (u1 - u_back), j, lag, -n * du_back, -par[P_DT] * dtheta, key
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def same_piece(par, phi1, key):
     """Whether the derivatives of a look-up that returned ``key`` move it to ``phi1``.
 
@@ -207,7 +206,7 @@ def same_piece(par, phi1, key):
     return key == 0.0
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def commit(par, surface, p0, u0, p1, u1, j_new, lag, j_lag, lower_node, lower_old, max_lag):
     """After an accepted step: the next search starts from its lag; the longest lag."""
     if lag > max_lag:

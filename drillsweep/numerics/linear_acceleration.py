@@ -21,9 +21,7 @@ namespaces of kernel functions of a bit-rock law and a depth-of-cut formulation.
 import math
 import types
 
-from numba import njit
-
-from .contacts import make_forces
+from .jit import FIRST, part
 from .layout import (
     P_BLADES,
     P_CA,
@@ -46,7 +44,7 @@ QN_CONTRACTION = 1e-3  # bound on the contraction of the quasi-Newton iteration
 SIXTH = 1.0 / 6.0
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def end_state(u_base, v_base, p0, p_turn, w_base, a_u1, a_phi1, sixth_dt2, half_dt):
     """(U, U̇, Φ, Φ̇) at the end of a step with end accelerations a₁.
 
@@ -61,7 +59,7 @@ def end_state(u_base, v_base, p0, p_turn, w_base, a_u1, a_phi1, sixth_dt2, half_
     return u1, v1, p1, w1
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def within(x0, v0, a0, jerk, tau):
     """(x, ẋ, ẍ) a time ``tau`` into a step: the method's own interpolant.
 
@@ -75,7 +73,7 @@ def within(x0, v0, a0, jerk, tau):
     return x, v, a0 + tau * jerk
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def present_accelerations(mem):
     """(Ü, Φ̈) of the present state, from the memory of the last step."""
     return mem[0], mem[1]
@@ -84,18 +82,18 @@ def present_accelerations(mem):
 def make(law, depth):
     """The step of the method for the law's and the formulation's kernel functions."""
     switching, factors = law.switching, law.factors
-    forces = make_forces(law)
+    forces = law.forces
     cutting_per_depth = law.cutting_per_depth
     step_averaged = law.STEP_AVERAGED
     depth_of, same_piece, exact_move = depth.depth, depth.same_piece, depth.EXACT_MOVE
 
-    @njit(inline="always", error_model="numpy")
+    @part(python=False)
     def setup(par, lp):
         """Constants of a run's steps of dt: step fractions, quasi-Newton derivatives,
         scales."""
         return setup_step(par, lp, par[P_DT])
 
-    @njit(inline="always", error_model="numpy")
+    @part(python=False)
     def setup_step(par, lp, dt):
         """The same constants for steps of length ``dt`` (a coarse step's, kernel.py)."""
         n = par[P_BLADES]
@@ -133,7 +131,7 @@ def make(law, depth):
             move_limit,
         )  # fmt: skip
 
-    @njit(inline="always", error_model="numpy")
+    @part(python=False)
     def remember(cst, mem, a_u, a_phi, d1, f_t, f_w, branches, changed):
         """The predictor's memory after a step: the accelerations split into the cutting
         term c d f and the rest, for the last three steps, and the steps since a mode
@@ -148,21 +146,21 @@ def make(law, depth):
             s_u_prev, s_phi_prev, history_steps, cut_u, cut_phi, f_t, f_w,
         )  # fmt: skip
 
-    @njit(inline="always", error_model="numpy")
+    @part(python=False)
     def restart(cst, mem, d, branches):
         """The memory for steps of another length (``cst``) from the present state: its
         accelerations and factors, no history, so the predictor starts constant."""
         return remember(cst, mem, mem[0], mem[1], d, mem[11], mem[12], branches, True)
 
-    @njit(inline="always", error_model="numpy")
+    @part(python=False)
     def start(cst, a_u, a_phi, d, f_t, f_w, branches):
         """The memory at t = 0: no history, so the predictor starts constant."""
         cut_phi = branches[0] * cst[11]
         cut_u = branches[2] * cst[10]
         s_u, s_phi = a_u + cut_u * d * f_w, a_phi + cut_phi * d * f_t
-        return a_u, a_phi, s_u, s_phi, s_u, s_phi, s_u, s_phi, 0, cut_u, cut_phi, f_t, f_w
+        return a_u, a_phi, s_u, s_phi, s_u, s_phi, s_u, s_phi, FIRST, cut_u, cut_phi, f_t, f_w
 
-    @njit(inline="always", error_model="numpy")
+    @part(python=False)
     def step(
         par, lp, rows, phases, pos, vel, ang, spd, dep, surface, i, t1, j_lag, lower_node,
         lower_old, stick, rest, max_iterations, cst, mem, stride,

@@ -7,8 +7,7 @@ with W and T the bit-rock forces of the law (``laws/``). A bit torsionally stuck
 ``reactions`` recovers from the same equations.
 """
 
-from numba import njit
-
+from .jit import part
 from .layout import (
     P_CA,
     P_CT,
@@ -24,7 +23,7 @@ from .layout import (
 )
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def accelerations(par, t, u, v, phi, w, bit_weight, bit_torque, stick, rest):
     """(Ü, Φ̈) for the bit-rock forces (W, T) in the given contact modes.
 
@@ -45,7 +44,7 @@ def accelerations(par, t, u, v, phi, w, bit_weight, bit_torque, stick, rest):
     return a_u, a_phi
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def reactions(par, t, u, v, phi, w, a_u, a_phi):
     """(weight on bit [N], torque on bit [N m]) that give the accelerations (Ü, Φ̈).
 

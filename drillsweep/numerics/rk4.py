@@ -19,24 +19,21 @@ is linear between its nodes, whose spacing sets the surface formulation's error)
 
 import types
 
-from numba import njit
-
-from .contacts import make_forces
 from .delay import hermite
+from .jit import FIRST, NO, cold, part
 from .layout import P_BLADES, P_DT
 from .linear_acceleration import within
 from .motion import accelerations, reactions
-from .statistics import CONTRACT
 
 NAME = "rk4"
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def remember_nothing(cst, mem, d, branches):
     return mem
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def no_accelerations(mem):
     return 0.0, 0.0
 
@@ -44,10 +41,10 @@ def no_accelerations(mem):
 def make(law, depth):
     """The RK4 step for the law's and the formulation's kernel functions."""
     switching, factors = law.switching, law.factors
-    forces = make_forces(law)
+    forces = law.forces
     depth_of = depth.depth
 
-    @njit(error_model="numpy", _nrt=False, fastmath=CONTRACT)
+    @cold
     def stage(par, lp, rows, phases, pos, vel, ang, spd, surface, args, t, u, v, phi, w, h):
         """Derivatives (U̇, Ü, Φ̇, Φ̈) at one stage, a time ``h`` after step i."""
         i, phi_start, d_start, j_lag, lower_node, lower_old, stick, rest = args
@@ -64,23 +61,23 @@ def make(law, depth):
         a_u, a_phi = accelerations(par, t, u, v, phi, w, weight, torque, stick, rest)
         return (0.0 if rest else v), a_u, (0.0 if stick else w), a_phi
 
-    @njit(inline="always", error_model="numpy")
+    @part(python=False)
     def setup(par, lp):
         return (par[P_DT],)
 
-    @njit(inline="always", error_model="numpy")
+    @part(python=False)
     def setup_step(par, lp, dt):
         return (dt,)
 
-    @njit(inline="always", error_model="numpy")
+    @part(python=False)
     def start(cst, a_u, a_phi, d, f_t, f_w, branches):
-        return (0,)
+        return (FIRST,)
 
-    @njit(inline="always", error_model="numpy")
+    @part(python=False)
     def remember(cst, mem, a_u, a_phi, d1, f_t, f_w, branches, changed):
         return mem
 
-    @njit(inline="always", error_model="numpy")
+    @part(python=False)
     def step(
         par, lp, rows, phases, pos, vel, ang, spd, dep, surface, i, t1, j_lag, lower_node,
         lower_old, stick, rest, max_iterations, cst, mem, stride,
@@ -137,7 +134,7 @@ def make(law, depth):
     )
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def quintic_coefficients(x0, v0, a0, x1, v1, a1, h):
     """The quintic Hermite interpolant of a step's ends (x, ẋ, ẍ at both; exact for
     polynomials of degree 5) as x(s) = x₀ + s h v₀ + s² h² a₀/2 + c₃ s³ + c₄ s⁴ + c₅ s⁵
@@ -157,7 +154,7 @@ def quintic_coefficients(x0, v0, a0, x1, v1, a1, h):
     return x0, hv0, h2a0, c3, c4, c5, 1.0 / h
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def quintic(coefficients, s):
     """(x, ẋ, ẍ) of ``quintic_coefficients`` at the fraction ``s`` of the step."""
     x0, hv0, h2a0, c3, c4, c5, inv_h = coefficients
@@ -172,19 +169,19 @@ def make_coarse(law, depth):
     """The coarse RK4 step and its fill for the law's and the formulation's kernel
     functions (module docstring)."""
     switching = law.switching
-    forces = make_forces(law)
+    forces = law.forces
     depth_of = depth.depth
     factors_are_steady = law.factors_are_steady
 
-    @njit(inline="always", error_model="numpy")
+    @part(python=False)
     def smooth_accelerations(par, lp, t, u, v, phi, w, d, f_t, f_w):
         """(Ü, Φ̈) of a bit in contact, neither stuck nor at rest, and its branches."""
-        branches = switching(d, v, w, False, False)
-        weight, torque = forces(par, lp, t, u, d, f_t, f_w, branches, False, False)
-        a_u, a_phi = accelerations(par, t, u, v, phi, w, weight, torque, False, False)
+        branches = switching(d, v, w, NO, NO)
+        weight, torque = forces(par, lp, t, u, d, f_t, f_w, branches, NO, NO)
+        a_u, a_phi = accelerations(par, t, u, v, phi, w, weight, torque, NO, NO)
         return a_u, a_phi, branches
 
-    @njit(inline="always", error_model="numpy")
+    @part(python=False)
     def stage(par, lp, pos, vel, ang, spd, surface, i, t, u, v, phi, w, tau, j_lag, lower_node, lower_old, f_t, f_w):  # fmt: skip  # noqa: E501
         """(Ü, Φ̈) at a stage state a time ``tau`` after step i."""
         d, _, _, _, _, _ = depth_of(
@@ -194,7 +191,7 @@ def make_coarse(law, depth):
         a_u, a_phi, _ = smooth_accelerations(par, lp, t, u, v, phi, w, d, f_t, f_w)
         return a_u, a_phi
 
-    @njit(inline="always", error_model="numpy")
+    @part(python=False)
     def coarse_step(par, lp, pos, vel, ang, spd, surface, i, h, d0, a_u0, a_phi0, j_lag, lower_node, lower_old, f_t, f_w):  # fmt: skip  # noqa: E501
         """One RK4 step of length h from step i, whose depth of cut and accelerations are
         d0 and (a_u0, a_phi0), with constant factors (f_t, f_w).
@@ -241,7 +238,7 @@ def make_coarse(law, depth):
             n * u0 - d0, -dd0 * w0, n * u1 - d1, -dd1 * w1, rates_known,
         )  # fmt: skip
 
-    @njit(inline="always", error_model="numpy")
+    @part(python=False)
     def fill(par, lp, rows, pos, vel, ang, spd, dep, wob, tob, i, stride, h, a_u0, a_phi0, u1, v1, p1, w1, a_u1, a_phi1, s0, r0, s1, r1, d_margin):  # fmt: skip  # noqa: E501
         """Write the stored steps i+1 .. i+stride−1 inside a coarse step from its ends
         (module docstring); False, and the step is to be discarded, as soon as one of

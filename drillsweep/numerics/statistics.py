@@ -8,8 +8,8 @@ intervals. Early stop of a settled motion: below.
 """
 
 import numpy as np
-from numba import njit
 
+from .jit import FIRST, cold, part
 from .layout import (
     B_COUNT,
     B_DEPTH_MAX,
@@ -32,38 +32,54 @@ from .layout import (
     F_STICK,
     M_BACKWARD_FRACTION,
     M_BOUNCE_EVENTS,
+    M_COARSE,
+    M_D0,
     M_DEPTH_MAX,
     M_DEPTH_MEAN,
     M_DEPTH_MIN,
     M_DEVIATION_FIRST,
     M_DEVIATION_SECOND,
+    M_EARLY_STOP,
+    M_EVALUATIONS,
     M_LOOSE_FRACTION,
+    M_MAX_LAG,
     M_PENETRATION_RATE,
     M_REST_FRACTION,
     M_SPEED_MAX,
     M_SPEED_MEAN,
     M_SPEED_MIN,
+    M_STEPS,
     M_STICK_EVENTS,
     M_STICK_FRACTION,
+    M_TIME,
     M_VEL_MAX,
     M_VEL_MEAN,
     M_VEL_MIN,
+    M_WINDOW,
+    O_CHECK,
+    O_SETTLE,
+    O_SETTLE_CHECKS,
+    O_SETTLE_HALF,
+    OK,
     P_DT,
+    P_EARLY_TOL,
     P_OMEGA0,
+    P_SETTLE_FRACTION_TOL,
+    P_SETTLE_TOL,
+    P_V0,
 )
 
-CONTRACT = {"contract"}  # the one fast-math flag the kernel uses (numerics/kernel.py)
 EARLY_STOP_BLOCKS = 3
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def start_watch():
     """State of the early-stop test: (last interval's maximum deviation, intervals in a row
     with a falling maximum, entries into stick or out of contact so far)."""
-    return 1e300, 0, 0
+    return 1e300, FIRST, FIRST
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def watch(state, acc, omega0, d0, inv_omega0, inv_d0, tolerance):
     """Take one check interval's statistics (``accumulate``); returns (state, whether the
     run stops here).
@@ -82,7 +98,7 @@ def watch(state, acc, omega0, d0, inv_omega0, inv_d0, tolerance):
     return (block_max, decaying_blocks, events), stop
 
 
-@njit(error_model="numpy", _nrt=False, fastmath=CONTRACT)
+@cold
 def window_statistics(par, window, n_end, pos, vel, spd, dep, flags, d0, metrics):
     """Extremes, means, time fractions and event counts over the last ``window`` steps."""
     start = max(0, n_end - window)
@@ -153,16 +169,17 @@ def window_statistics(par, window, n_end, pos, vel, spd, dep, flags, d0, metrics
 # stops, and its window statistics cover the last window, as at the end of a full run.
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def start_block():
     """Empty statistics of a block: the extremes and sums of Φ̇, d and U̇, then the steps
     in stick, at rest and loose, the entries into each, and the steps (``layout.B_*``)."""
     return (
-        1e300, -1e300, 0.0, 1e300, -1e300, 0.0, 1e300, -1e300, 0.0, 0, 0, 0, 0, 0, 0, 0
+        1e300, -1e300, 0.0, 1e300, -1e300, 0.0, 1e300, -1e300, 0.0,
+        FIRST, FIRST, FIRST, FIRST, FIRST, FIRST, FIRST,
     )  # fmt: skip
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def accumulate(acc, s, d, v, f, before):
     """The block's statistics with one more state (Φ̇, d, U̇, flags; flags of the state
     before). Taken in the step loop, where these independent operations cost next to
@@ -179,7 +196,7 @@ def accumulate(acc, s, d, v, f, before):
     )  # fmt: skip
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def store_block(blocks, b, acc):
     """Write a block's statistics into ``blocks[b]``."""
     row = blocks[b]  # acc is in the order of layout.B_* (tests/test_kernel.py checks it)
@@ -189,7 +206,7 @@ def store_block(blocks, b, acc):
     row[12], row[13], row[14], row[15] = acc[12], acc[13], acc[14], acc[15]
 
 
-@njit(error_model="numpy", _nrt=False, fastmath=CONTRACT)
+@cold
 def record_block(blocks, b, first, last, vel, spd, dep, flags):
     """Statistics of the states first..last (inclusive, first > 0) into ``blocks[b]``: the
     kernel's accumulation, over stored histories."""
@@ -199,7 +216,7 @@ def record_block(blocks, b, first, last, vel, spd, dep, flags):
     store_block(blocks, b, acc)
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def _half(blocks, first, end):
     """Aggregate statistics of blocks first..end-1: extremes, means, time fractions."""
     s_min, s_max, s_sum = 1e300, -1e300, 0.0
@@ -228,7 +245,7 @@ def _half(blocks, first, end):
     )  # fmt: skip
 
 
-@njit(error_model="numpy", _nrt=False, fastmath=CONTRACT)
+@cold
 def settled(blocks, end, half, extrapolation, tol, fraction_tol):
     """Whether the halves ``end-2·half..end-half-1`` and ``end-half..end-1`` of the
     recorded blocks show one motion.
@@ -256,3 +273,47 @@ def settled(blocks, end, half, extrapolation, tol, fraction_tol):
         if (a[k] > 0.0 or b[k] > 0.0) and min(a[k + 3], b[k + 3]) < 2.0:
             return False
     return True
+
+
+@cold
+def end_of_block(par, opt, blocks, metrics, i, n_steps, window, watch_state, acc, block, agreeing):  # fmt: skip  # noqa: E501
+    """Both early stops at the end of a check interval (a block) that ends at stored step
+    i: the interval's statistics taken by the perturbation's watch, then kept for the
+    settled-motion test. Returns (0, or 1 for a perturbation that died out, 2 for a
+    motion that settled; the watch's state, a new block's statistics, the blocks kept,
+    the settled checks in a row, the window of the statistics, in steps)."""
+    omega0, d0 = par[P_OMEGA0], 2.0 * np.pi * par[P_V0] / par[P_OMEGA0]
+    watch_state, stop = watch(
+        watch_state, acc, omega0, d0, 1.0 / omega0, 1.0 / d0, par[P_EARLY_TOL]
+    )
+    if stop:
+        metrics[M_EARLY_STOP] = 1.0
+        return 1, watch_state, acc, block, agreeing, EARLY_STOP_BLOCKS * opt[O_CHECK]
+    store_block(blocks, block, acc)
+    block += 1
+    half = opt[O_SETTLE_HALF]
+    if opt[O_SETTLE] != 0 and block >= 2 * half and i >= window:
+        left = max(1.0, (n_steps - i) * (1.0 / (half * opt[O_CHECK])))
+        tolerances = par[P_SETTLE_TOL], par[P_SETTLE_FRACTION_TOL]
+        agreeing = agreeing + 1 if settled(blocks, block, half, left, *tolerances) else 0
+        if agreeing >= opt[O_SETTLE_CHECKS]:
+            metrics[M_EARLY_STOP] = 2.0
+            return 2, watch_state, start_block(), block, agreeing, window
+    return 0, watch_state, start_block(), block, agreeing, window
+
+
+@cold
+def finish(par, window, n_end, status, max_lag, evaluations, coarse_stored, pos, vel, spd, dep, flags, metrics):  # fmt: skip  # noqa: E501
+    """The run's metrics: its length and cost, and the window statistics of a run that
+    ended without a numerical failure."""
+    dt = par[P_DT]
+    d0 = 2.0 * np.pi * par[P_V0] / par[P_OMEGA0]
+    metrics[M_STEPS] = n_end
+    metrics[M_WINDOW] = window * dt
+    metrics[M_TIME] = n_end * dt
+    metrics[M_MAX_LAG] = max_lag
+    metrics[M_EVALUATIONS] = evaluations / max(n_end, 1)
+    metrics[M_D0] = d0
+    metrics[M_COARSE] = coarse_stored / max(n_end, 1)
+    if status == OK:
+        window_statistics(par, window, n_end, pos, vel, spd, dep, flags, d0, metrics)

@@ -15,8 +15,8 @@ The interface is that of ``delay.py``: ``start``, ``depth``, ``same_piece``, ``c
 import math
 
 import numpy as np
-from numba import njit
 
+from .jit import part
 from .layout import P_BLADES, P_NODE_SPACING, P_NODES_PER_RAD, P_OMEGA0, P_PHI0, P_V0
 
 NAME = "surface"
@@ -27,7 +27,7 @@ EXACT_MOVE = True
 NO_NODE = -(2**62)  # lower_node after backward motion: every node holds what the blade sees
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def init_surface(surface, node_spacing, nodes_per_rad, phi0, omega0, v0):
     """Fill the sector with the helix left by uniform drilling up to t = 0.
 
@@ -43,7 +43,7 @@ def init_surface(surface, node_spacing, nodes_per_rad, phi0, omega0, v0):
     return k_end, lower_old
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def wrap(k, m):
     """k modulo m for an integer-valued float k, as an integer index in [0, m).
 
@@ -62,7 +62,7 @@ def wrap(k, m):
     return index
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def node_index(k, m, near_node, near_index):
     """``wrap(k, m)``, from a node ``near_node`` whose index ``near_index`` is known.
 
@@ -83,7 +83,7 @@ def node_index(k, m, near_node, near_index):
     return wrap(k, m)
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def surface_at(angle, surface, nodes_per_rad, lower_node, lower_old, lower_index=-1):
     """Surface depth seen by the blade at ``angle`` (linear between nodes).
 
@@ -103,7 +103,7 @@ def surface_at(angle, surface, nodes_per_rad, lower_node, lower_old, lower_index
     return (1.0 - w) * left + w * right, (right - left) * nodes_per_rad, k
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def cut_surface(
     a_old, u_old, a_new, u_new, surface, node_spacing, nodes_per_rad, lower_node, lower_old,
     lower_index,
@@ -141,7 +141,7 @@ def cut_surface(
     return lower_node, lower_old, lower_index
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def start(par, surface):
     """The helix of uniform drilling; no lag to track."""
     lower_node, lower_old = init_surface(
@@ -156,7 +156,7 @@ def start(par, surface):
     return wrap(float(lower_node), surface.shape[0]), lower_node, lower_old
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def depth(
     par, pos, vel, ang, spd, surface, i, t1, u1, v1, phi1, w1, h, j_start, lower_node, lower_old
 ):  # fmt: skip
@@ -166,13 +166,13 @@ def depth(
     return n * (u1 - s), j_start, 0.0, -n * slope, 0.0, node
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def same_piece(par, phi1, key):
     """Whether ``phi1`` lies between the same pair of nodes (the surface is a line there)."""
     return np.floor(phi1 * par[P_NODES_PER_RAD]) == key
 
 
-@njit(inline="always", error_model="numpy")
+@part
 def commit(par, surface, p0, u0, p1, u1, j_new, lag, j_lag, lower_node, lower_old, max_lag):
     """After an accepted step: lower the surface where the blade passed; the index state
     ``j_lag`` follows ``lower_node``."""

@@ -1,0 +1,59 @@
+"""How every compiled function of the numerics is compiled: one set of flags, two kinds.
+
+* ``part``: a piece of the step loop, compiled on its own (typed and lowered once per
+  signature) and marked ``alwaysinline`` for LLVM (numba's ``forceinline``), so that it
+  is inlined into the kernel when LLVM optimises the kernel's module. The step loop
+  then runs as one function, as fast as with numba's own inlining of the Python IR
+  (``inline="always"``), which copies and retypes the callee's whole IR at every call
+  site and took two thirds of the kernel's compile time (docs/performance.md).
+* ``cold``: a piece that runs once per run or at rare events (the start of a run, a
+  contact switch, the end of a check interval, the window statistics), compiled on its
+  own and called, not inlined, so that the kernel's own code stays small.
+
+Both state every flag, so that a function compiles to the same code whether the kernel
+or a test compiles it first (numba lets a callee inherit the flags its first caller did
+not set): numpy's error model (no exceptions on division), no reference-counted runtime
+(``_nrt=False``: the kernel allocates nothing, and with the runtime every array handed
+to a piece costs atomic reference-count updates; a flag of numba's ``jit`` outside its
+documented API, checked by ``tests/test_kernel_cache.py``), and the one fast-math
+licence ``contract`` (LLVM may fuse a multiplication and an addition into one
+instruction with a single rounding; it changes results by rounding only).
+
+Pieces made inside factories (closures over a law's parts, ``python=False``) get no
+CPython wrapper: they are only called from compiled code. Module-level pieces keep it,
+so that the tests can call them on their own.
+"""
+
+import numpy as np
+from numba import njit
+
+CONTRACT = {"contract"}
+# constant arguments of a piece: a literal False, True or 0 has a type of its own in
+# numba (Literal[bool](False), ...), and a piece called with one is compiled once for it
+# and once more for the variables it is called with elsewhere; these have the types of
+# those variables
+NO, YES, FIRST = np.bool_(False), np.bool_(True), np.int64(0)
+FLAGS = {"error_model": "numpy", "_nrt": False, "fastmath": CONTRACT}
+
+
+def part(function=None, *, python: bool = True):
+    """Compile ``function`` as a piece of the step loop, inlined by LLVM."""
+
+    def decorate(f):
+        return njit(forceinline=True, no_cpython_wrapper=not python, **FLAGS)(f)
+
+    return decorate if function is None else decorate(function)
+
+
+def cold(function=None, *, python: bool = True):
+    """Compile ``function`` as a piece called (not inlined) from the step loop."""
+
+    def decorate(f):
+        return njit(no_cpython_wrapper=not python, **FLAGS)(f)
+
+    return decorate if function is None else decorate(function)
+
+
+def kernel(function):
+    """Compile the kernel itself: the same flags, callable from Python."""
+    return njit(**FLAGS)(function)
