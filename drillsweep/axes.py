@@ -15,11 +15,10 @@ Before them come parameter axes, one per numeric key of ``drillstring``, ``model
 command line (``+``: the key is new to the configuration). The map then holds one plane
 per combination of their values, the axes in the order they are given.
 
-This module is the one table of what each axis is: its name in the map, its unit and
-its long name.
+An axis's name in the map is its field's name; its unit and long name are the
+setting's (``units.py``, the one table of them).
 """
 
-import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -27,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .parameters import DrillString
+from .units import PLANE_AXES, unit_and_name
 from .validation import ParameterError, check_choice, check_integer, check_real
 
 PLANES = ("omega0_nu", "wob_rpm")
@@ -56,43 +56,6 @@ class Axis:
         if self.key:
             attrs["config_key"] = self.key
         return (self.name, self.values, attrs)
-
-
-# the plane's axes: (name, unit, long name)
-PLANE_AXES = {
-    "omega0_nu": (("nu", "1", "ν = V0/v_ref"), ("omega0", "1", "ω0 = Ω0/ω_t")),
-    "wob_rpm": (
-        ("weight_on_bit", "kN", "weight on bit W0 of stationary drilling"),
-        ("rotary_speed", "rpm", "top-drive rotary speed Ω0"),
-    ),
-}
-
-# units and long names of the law's and the solver's numeric options (the drill
-# string's are in DrillString's field metadata); a law defined elsewhere may declare
-# its own in a class attribute ``option_units = {name: (unit, long name)}``
-OPTION_UNITS = {
-    "model.n_rows": ("1", "number of cutter rows K"),
-    "model.crushing_angle": ("deg", "rock crushing angle ψ"),
-    "model.sawtooth_peak": ("1", "peak of the sawtooth S of eq. 17"),
-    "model.chip_cutoff": ("Hz", "chip rate above which a cutter row acts by its mean force"),
-    "model.resolved_chip_steps": ("1", "steps per chip from which a cutter row is not blended"),
-    "solver.dt": ("s", "time step"),
-    "solver.duration": ("s", "length of a run"),
-    "solver.window": ("s", "evaluation window at the end of a run"),
-    "solver.kick": ("1", "initial rotation speed Φ̇(0+)/Ω0"),
-    "solver.axial_kick": ("1", "initial axial velocity U̇(0+)/V0"),
-    "solver.stationary_tolerance": ("1", "relative deviation below which a run is stationary"),
-    "solver.bounce_tolerance": ("1", "clearance, relative to d0, that makes a bounce count"),
-    "solver.early_stop_tolerance": ("1", "relative deviation that counts as died out"),
-    "solver.check_interval": ("s", "interval of the early-stop test"),
-    "solver.settle_tolerance": ("1", "drift of the extremes / range that counts as settled"),
-    "solver.settle_fraction_tolerance": ("1", "change of means and fractions when settled"),
-    "solver.coarse_steps": ("1", "steps of dt one step spans in smooth phases"),
-    "solver.min_steps_per_delay": ("1", "steps per delay t_n0 at least"),
-    "solver.surface_nodes_per_step": ("1", "bottom-hole surface nodes per step's turn"),
-    "solver.iteration_tolerance": ("1", "relative velocity tolerance of the implicit step"),
-    "solver.max_iterations": ("1", "iterations of the implicit step at most"),
-}
 
 
 def plane_axes(grid: Mapping) -> tuple[Axis, Axis]:
@@ -154,7 +117,7 @@ def parameter_axes(axes: Mapping, configured: Mapping[str, Mapping], law_class) 
                 raise ParameterError(
                     f"axes.{key}", values, f"a numeric key of {section}: {allowed}"
                 )
-            unit, long_name = _units(section, name, law_class)
+            unit, long_name = unit_and_name(key, law_class)
             out.append(
                 Axis(name, _values(f"axes.{key}", values, current, unit), unit, long_name, key)
             )
@@ -166,22 +129,8 @@ def parameter_axes(axes: Mapping, configured: Mapping[str, Mapping], law_class) 
 
 
 def describe(key: str, law_class=None) -> tuple[str, str]:
-    """(unit, long name) of a configuration key ``section.field``."""
-    section, _, name = key.partition(".")
-    if section == "model" and name == "name":
-        return ("", "bit-rock law")
-    if section == "drillstring" and name not in {f.name for f in dataclasses.fields(DrillString)}:
-        return ("1", key)
-    return _units(section, name, law_class)
-
-
-def _units(section: str, name: str, law_class) -> tuple[str, str]:
-    if section == "drillstring":
-        spec = {f.name: f for f in dataclasses.fields(DrillString)}[name]
-        return spec.metadata.get("unit", "1"), spec.metadata.get("doc", name)
-    if section == "model" and name in getattr(law_class, "option_units", {}):
-        return law_class.option_units[name]
-    return OPTION_UNITS.get(f"{section}.{name}", ("1", f"{section}.{name}"))
+    """(unit, long name) of a configuration key ``section.field`` (``units.UNITS``)."""
+    return unit_and_name(key, law_class)
 
 
 def _values(field: str, values, current, unit: str) -> np.ndarray:

@@ -20,6 +20,13 @@ def _param(default, unit: str, doc: str, **bounds):
     return field(default=default, metadata={"unit": unit, "doc": doc, "bounds": bounds})
 
 
+def stationary_delay(n_blades, rotation_speed):
+    """t_n0 = 2π/(n Ω0) [s]: the time the bit takes to turn from one blade to the next in
+    stationary drilling, the delay of eq. 6 there. ``rotation_speed`` Ω0 [rad/s] is a
+    number or an array."""
+    return 2.0 * math.pi / (n_blades * rotation_speed)
+
+
 POSITIVE = {"lower": 0.0, "lower_open": True}
 NON_NEGATIVE = {"lower": 0.0}
 
@@ -120,6 +127,11 @@ class DrillString:
             if spec.name == name:
                 return spec.metadata["unit"]
         raise ParameterError("field", name, "a field of DrillString")
+
+    def stationary_delay(self, rotation_speed):
+        """t_n0 = 2π/(n Ω0) [s] of this bit at the rotation speed Ω0 [rad/s]
+        (``stationary_delay``)."""
+        return stationary_delay(self.n_blades, rotation_speed)
 
     # ---- lumped model --------------------------------------------------------------
     @property
