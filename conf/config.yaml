@@ -1,5 +1,8 @@
 # drillsweep: top-level configuration. Each group is a folder of conf/; override any key
 # on the command line, e.g. `python -m drillsweep grid.n_omega0=200 model=original`.
+# The defaults of every setting are the schemas' (drillsweep/config.py, which mirrors
+# DrillString, SolverOptions and the laws): no file of conf/ restates one, a preset sets
+# only what differs. `python -m drillsweep --cfg job [OVERRIDES]` prints them all.
 defaults:
   - config_schema
   - model: improved
@@ -13,21 +16,16 @@ defaults:
   - override hydra/job_logging: none
   - override hydra/hydra_logging: none
 
-# the determined flag of every cell: the same label at dt/2 and with the kick changed by
-# kick_perturbation (relative)? all: check every cell; candidates: only the cells whose
-# label could change (drillsweep/checks.py); off: no flag. A cell that does not settle
-# must also keep its amplitudes (relative) and stick, rest and bounce fractions (of the
-# window) within the tolerances below
-check:
-  labels: candidates
-  kick_perturbation: 1.0e-6
-  amplitude_tolerance: 0.03
-  fraction_tolerance: 0.03
-
-output:
-  path: results/sweep/map_${model.name}.nc   # the NetCDF map written at the end
-  run_dir: results/sweep/runs                # finished tiles, kept for resuming
-  overwrite: false                           # replace an existing file that is not a drillsweep map
+# check (CheckConfig): the determined flag of every cell: the same label at dt/2 and with
+# the kick changed by check.kick_perturbation (relative)? check.labels=all: check every
+# cell; candidates: only the cells whose label could change (drillsweep/checks.py); off:
+# no flag. A cell that does not settle must also keep its amplitudes (relative) and
+# stick, rest and bounce fractions (of the window) within check.amplitude_tolerance and
+# check.fraction_tolerance.
+#
+# output (OutputConfig): output.path, the NetCDF map written at the end; output.run_dir,
+# the finished tiles, kept for resuming; output.overwrite, replace an existing file that
+# is not a drillsweep map.
 
 hydra:
   output_subdir: null

@@ -48,6 +48,8 @@ from .labels import (
 from .outputs import HALF_RANGES, METRIC_INDEX, RENAMED
 
 CHECK_MODES = ("candidates", "all", "off")
+CHECK_MODE = "candidates"  # the default of check.labels
+KICK_PERTURBATION = 1e-6  # the kicked rerun's relative change of the kick (check.kick_perturbation)
 # codes of the map's ``determined`` variable
 UNDETERMINED, DETERMINED, PRESUMED, INFERRED = 0, 1, 2, 3
 # INFERRED: a cell adaptive refinement labelled without a run (refine.py), never checked
@@ -127,6 +129,8 @@ def candidates(
 
 AMPLITUDES = ("rotation_speed_amplitude", "depth_of_cut_amplitude")
 FRACTIONS = ("stick_fraction", "rest_fraction", "bounce_fraction")
+# how far a rerun's motion may move and still be the same (``same_motion``): the default
+# of check.amplitude_tolerance and check.fraction_tolerance, and of the convergence report
 AMPLITUDE_TOLERANCE = 0.03  # relative
 FRACTION_TOLERANCE = 0.03  # of the window
 

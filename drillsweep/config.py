@@ -1,9 +1,14 @@
 """Hydra structured configs: one dataclass per config group, registered in the ConfigStore.
 
 The YAML files in ``conf/`` extend these schemas, so a misspelt key or a value of the
-wrong type is an error at composition time (struct mode); ranges are checked when the
-config is turned into the objects that do the work (``sweep_spec``), before any
-simulation starts.
+wrong type is an error at composition time (struct mode; ``compose_config`` reports it
+in one line, ``ConfigurationError``); ranges are checked when the config is turned into
+the objects that do the work (``sweep_spec``), before any simulation starts.
+
+Every default is stated once: the physics' in the frozen objects the groups mirror
+(``DrillString``, ``SolverOptions``, the laws), the others' in the schemas below, and a
+preset of ``conf/`` sets only what differs from them (``tests/test_defaults.py``);
+``drillsweep --cfg job`` prints the composed configuration.
 
 Groups: ``model`` (original, improved), ``drillstring`` (table1), ``grid`` (default,
 fig5, quick, wob_rpm), ``solver`` (default), ``parallel`` (local, dask), and ``output``.
@@ -20,6 +25,7 @@ from hydra.core.config_store import ConfigStore
 from hydra.errors import ConfigCompositionException
 from omegaconf import DictConfig, OmegaConf
 
+from .checks import AMPLITUDE_TOLERANCE, CHECK_MODE, FRACTION_TOLERANCE, KICK_PERTURBATION
 from .laws import LAWS
 from .parameters import DrillString
 from .solver import SolverOptions
@@ -65,51 +71,66 @@ def register_law_config(law_class, *, as_option: bool = False) -> None:
 
 @dataclass
 class GridConfig:
-    """The plane to map (inclusive bounds, linear spacing): ω0–ν, or W0–rpm (axes.py)."""
+    """The plane to map (inclusive bounds, linear spacing): ω0–ν, or W0–rpm (axes.py).
+
+    The defaults are the default map (``grid=default``): the ω0–ν plane over Table 2's
+    three points and the experiment point (ω0 = 6, ν = 1) with margin, 47 × 50 points,
+    and for ``plane = wob_rpm`` (``grid=wob_rpm``) the driller's plane over Table 2's
+    points (80-251 rpm, 8.2-10.9 kN) and the experiment point (164 rpm, 8.5-9.2 kN) with
+    margin, above the weight the wear flats carry (W_f = 7.78 kN), 31 × 29 points.
+    """
 
     plane: str = "omega0_nu"  # or "wob_rpm", the driller's plane
     omega0_min: float = 0.5
     omega0_max: float = 12.0
-    n_omega0: int = 47
+    n_omega0: int = 47  # step 0.25
     nu_min: float = 0.05
     nu_max: float = 2.5
-    n_nu: int = 50
+    n_nu: int = 50  # step 0.05
     weight_on_bit_min: float = 8.0  # [kN]
     weight_on_bit_max: float = 20.0  # [kN]
-    n_weight_on_bit: int = 31
+    n_weight_on_bit: int = 31  # step 0.4 kN
     rotary_speed_min: float = 20.0  # [rpm]
     rotary_speed_max: float = 300.0  # [rpm]
-    n_rotary_speed: int = 29
+    n_rotary_speed: int = 29  # step 10 rpm
     refine: int = 0  # levels of adaptive refinement (refine.py); 0: every point simulated
 
 
 @dataclass
 class ParallelConfig:
-    """Where the tiles run: joblib's process workers (``loky``) or Dask (``dask``)."""
+    """Where the tiles run: joblib's process workers on this machine (``loky``), or Dask
+    (``dask``): a LocalCluster, or an existing scheduler at ``address``."""
 
     backend: str = "loky"
-    n_jobs: int = 2
-    tile_size: int = 32  # grid points per task
+    n_jobs: int = 2  # worker processes (of the LocalCluster with dask; ignored with an address)
+    tile_size: int = 32  # points per task; tiles interleave the plane so that costs even out
     address: str | None = None  # Dask scheduler, e.g. tcp://HOST:PORT; None: LocalCluster
     progress: bool = True
 
 
 @dataclass
 class CheckConfig:
-    """Which labels are checked for being decided by the model (``drillsweep/checks.py``)."""
+    """Which labels are checked for being decided by the model (``drillsweep/checks.py``).
 
-    labels: str = "candidates"  # all | candidates | off
-    kick_perturbation: float = 1.0e-6  # relative change of the kick in the second run
-    amplitude_tolerance: float = 0.03  # how far the reruns' amplitudes may move (relative)
-    fraction_tolerance: float = 0.03  # and their stick, rest and bounce fractions
+    A cell's label is determined when it comes out the same at dt/2 and with the kick
+    changed by ``kick_perturbation`` (relative); a cell that does not settle must also
+    keep its amplitudes (relative) and its stick, rest and bounce fractions (of the
+    window) within the tolerances. ``labels``: ``all`` checks every cell, ``candidates``
+    only the cells whose label could change, ``off`` none (the map has no flag).
+    """
+
+    labels: str = CHECK_MODE  # candidates | all | off
+    kick_perturbation: float = KICK_PERTURBATION
+    amplitude_tolerance: float = AMPLITUDE_TOLERANCE
+    fraction_tolerance: float = FRACTION_TOLERANCE
 
 
 @dataclass
 class OutputConfig:
     """Where results go: the final map and the directory of finished tiles."""
 
-    path: str = "results/sweep/map_${model.name}.nc"
-    run_dir: str = "results/sweep/runs"
+    path: str = "results/sweep/map_${model.name}.nc"  # the NetCDF map written at the end
+    run_dir: str = "results/sweep/runs"  # finished tiles, kept for resuming
     overwrite: bool = False  # replace an existing file that is not a drillsweep map
 
 

@@ -29,7 +29,15 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .checks import AMPLITUDES, FRACTIONS, STICK_BAND, UNDETERMINED, same_motion
+from .checks import (
+    AMPLITUDE_TOLERANCE,
+    AMPLITUDES,
+    FRACTION_TOLERANCE,
+    FRACTIONS,
+    STICK_BAND,
+    UNDETERMINED,
+    same_motion,
+)
 from .outputs import LABEL_CODES
 
 
@@ -152,8 +160,8 @@ def _shares(maps, fine, cells, rel, fraction_tol):
 def compare(
     maps: list[xr.Dataset],
     model: str,
-    rel: float = 0.03,
-    fraction_tol: float = 0.03,
+    rel: float = AMPLITUDE_TOLERANCE,
+    fraction_tol: float = FRACTION_TOLERANCE,
     perturbed: xr.Dataset | None = None,
 ):
     """The report for ``maps`` of one model, coarsest step first.

@@ -81,9 +81,20 @@ def classify_many(
     return labels.astype(np.int8)
 
 
-def classify(status: int, metrics, stationary_tolerance: float, bounce_tolerance: float = 0.0,
-             decay_rate: float = DECAY_RATE, decay_ceiling: float = DECAY_CEILING):  # fmt: skip
-    """Label code of one run from the kernel's status and window metrics."""
+def classify(
+    status: int,
+    metrics,
+    stationary_tolerance: float,
+    bounce_tolerance: float,
+    decay_rate: float = DECAY_RATE,
+    decay_ceiling: float = DECAY_CEILING,
+):
+    """Label code of one run from the kernel's status and window metrics.
+
+    The tolerances are the solver's (``SolverOptions``, whose defaults they have there);
+    ``decay_rate`` and ``decay_ceiling`` default to this module's constants, which are
+    the solver's defaults too.
+    """
     return int(
         classify_many(
             [status], metrics, stationary_tolerance, bounce_tolerance, decay_rate, decay_ceiling

@@ -45,7 +45,8 @@ def open_map(path: str | os.PathLike) -> xr.Dataset:
         return dataset.load()
 
 
-# settings that do not change a map's values: never a dim of ``open_maps``
+# the configuration's keys that do not change a map's values (prefixes): never a dim of
+# ``open_maps``, and not what the sweep compares with an earlier run of the same output
 NOT_PHYSICS = ("output.", "parallel.", "check.", "hydra.")
 
 

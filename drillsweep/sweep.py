@@ -49,39 +49,18 @@ from .checks import (
 from .config import check_settings, drillstring_from_config, section
 from .executors import WorkersDied, run_unordered
 from .laws import BitRockLaw, make_law
+from .numerics.cache import PACKAGE_DIGEST
 from .numerics.layout import M_STEPS
 from .outputs import LABEL_NAMES, N_METRICS
 from .parameters import DrillString
 from .plane import to_dimensional
 from .solver import Simulator, SolverOptions
-from .storage import UNKNOWN_HOST, flatten, load_tiles, save_tile
+from .storage import NOT_PHYSICS, UNKNOWN_HOST, flatten, load_tiles, save_tile
 from .validation import ParameterError, check_choice, check_integer, check_real
 
 BACKENDS = ("loky", "dask")
-# the sources of the numerics: a change in any of them gives new run directories, so
-# that tiles computed by an older kernel are never resumed into a map of a newer one.
-# The label rules (labels.py) are not among them: labels are decided from the stored
-# metrics when a map is built, so a change of a rule relabels saved tiles
-NUMERICS_SOURCES = (
-    "numerics/*.py",
-    "laws/*.py",
-    "solver.py",
-    "outputs.py",
-    "parameters.py",
-    "plane.py",
-)
 # solver options that only the labels read: not part of the fingerprint
 CLASSIFICATION_OPTIONS = ("stationary_tolerance", "bounce_tolerance", "decay_rate", "decay_ceiling")
-
-
-def numerics_digest() -> str:
-    """SHA-256 of the numerics' source files as they are on disk now."""
-    digest = hashlib.sha256()
-    root = Path(__file__).parent
-    for pattern in NUMERICS_SOURCES:
-        for path in sorted(root.glob(pattern)):
-            digest.update(str(path.relative_to(root)).encode() + path.read_bytes())
-    return digest.hexdigest()
 
 
 def _law_source_digest(law: BitRockLaw) -> str:
@@ -94,9 +73,13 @@ def _law_source_digest(law: BitRockLaw) -> str:
         return "unknown"
 
 
-# taken once, at import: the digest of the code this process runs. Read again at every
-# use, an edit of the sources during a sweep would move its run directory under it
-NUMERICS_DIGEST = numerics_digest()
+# the digest of the numerics' sources, the one the compiled kernels are cached by
+# (taken once, at import: the code this process runs). It is part of every fingerprint,
+# so that a change of the numerics gives new run directories and tiles computed by an
+# older kernel are never resumed into a map of a newer one. The label rules (labels.py)
+# are not part of it: labels are decided from the stored metrics when a map is built,
+# so a change of a rule relabels saved tiles
+NUMERICS_DIGEST = PACKAGE_DIGEST
 
 
 @dataclass(frozen=True)
@@ -133,25 +116,27 @@ class SweepSpec:
 
     The map's dims are the parameter ``axes`` (outer) and the ``plane`` (rows, columns);
     each combination of the parameter axes' values is a slice of the sweep with a physics
-    of its own (``slices``), the configured ``physics`` with those values set.
+    of its own (``slices``), the configured ``physics`` with those values set. Every
+    field but ``solver_factors`` comes from the configuration (``sweep_spec``), whose
+    schemas (``config.py``) hold the defaults.
     """
 
     physics: Physics
     plane: tuple[Axis, Axis]
-    axes: tuple[Axis, ...] = ()
-    backend: str = "loky"
-    n_jobs: int = 2
-    tile_size: int = 32
-    address: str | None = None
-    progress: bool = True
-    output_path: Path = Path("results/map.nc")
-    run_root: Path = Path("results/runs")
-    config_yaml: str = ""
-    check: str = "candidates"  # which labels are checked (checks.CHECK_MODES)
-    refine: int = 0  # levels of adaptive refinement of the plane (refine.py); 0: none
-    kick_perturbation: float = 1e-6
-    amplitude_tolerance: float = 0.03  # how far a rerun's motion may move (checks.py)
-    fraction_tolerance: float = 0.03
+    axes: tuple[Axis, ...]
+    backend: str
+    n_jobs: int
+    tile_size: int
+    address: str | None
+    progress: bool
+    output_path: Path
+    run_root: Path
+    config_yaml: str
+    check: str  # which labels are checked (checks.CHECK_MODES)
+    refine: int  # levels of adaptive refinement of the plane (refine.py); 0: none
+    kick_perturbation: float
+    amplitude_tolerance: float  # how far a rerun's motion may move (checks.py)
+    fraction_tolerance: float
     # (solver option, factor) applied to every slice after its axes' values: the label
     # check's reruns (dt/2, a perturbed kick), whatever the axes set
     solver_factors: tuple = ()
@@ -337,7 +322,7 @@ def sweep_spec(cfg: DictConfig) -> SweepSpec:
     solver = SolverOptions(**section(cfg, "solver"))
     grid = section(cfg, "grid")
     plane = plane_axes(grid)
-    refine = check_integer("grid.refine", grid.get("refine", 0), lower=0, upper=16)
+    refine = check_integer("grid.refine", grid["refine"], lower=0, upper=16)
     configured = {"drillstring": section(cfg, "drillstring"), "model": model}
     configured["solver"] = section(cfg, "solver")
     axes = parameter_axes(section(cfg, "axes"), configured, type(law))
@@ -354,7 +339,7 @@ def sweep_spec(cfg: DictConfig) -> SweepSpec:
         n_jobs = check_integer("parallel.n_jobs", parallel["n_jobs"], lower=1, upper=1024)
     tile_size = check_integer("parallel.tile_size", parallel["tile_size"], lower=1)
     output = section(cfg, "output")
-    check_output_path("output.path", output["path"], bool(output.get("overwrite", False)))
+    check_output_path("output.path", output["path"], bool(output["overwrite"]))
     checking = section(cfg, "check")
     check_mode = check_choice("check.labels", checking["labels"], CHECK_MODES)
     perturbation = check_real(
@@ -625,11 +610,10 @@ def _previous_configurations(spec: SweepSpec) -> list[str]:
     """Messages on earlier run directories of this output that used other settings."""
     import yaml
 
-    ignored = ("parallel.", "output.", "hydra.", "check.")
     mine = {
         k: v
         for k, v in flatten(yaml.safe_load(spec.config_yaml) or {}).items()
-        if not k.startswith(ignored)
+        if not k.startswith(NOT_PHYSICS)
     }
     messages = []
     for other in sorted(spec.run_root.glob(f"{spec.physics.law.model}-*/config.yaml")):
@@ -638,7 +622,7 @@ def _previous_configurations(spec: SweepSpec) -> list[str]:
         theirs = flatten(yaml.safe_load(other.read_text()) or {})
         if theirs.get("output.path") != str(spec.output_path):
             continue
-        theirs = {k: v for k, v in theirs.items() if not k.startswith(ignored)}
+        theirs = {k: v for k, v in theirs.items() if not k.startswith(NOT_PHYSICS)}
         changed = [
             f"{key}: {theirs.get(key)!r} -> {mine.get(key)!r}"
             for key in sorted(set(mine) | set(theirs))

@@ -1,10 +1,7 @@
-# The same tiles through joblib's Dask backend: a LocalCluster, or an existing
-# scheduler with parallel.address=tcp://HOST:PORT.
+# The same tiles through joblib's Dask backend: a LocalCluster of parallel.n_jobs
+# workers, or an existing scheduler with parallel.address=tcp://HOST:PORT (n_jobs is
+# then ignored). The other settings are ParallelConfig's defaults (drillsweep/config.py).
 defaults:
   - parallel_schema
 
 backend: dask
-n_jobs: 2         # workers of the LocalCluster (ignored with an address)
-tile_size: 32
-address: null
-progress: true

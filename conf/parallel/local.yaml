@@ -1,9 +1,5 @@
-# joblib's process workers on this machine.
+# joblib's process workers on this machine: the defaults of ParallelConfig
+# (drillsweep/config.py; parallel.n_jobs workers, parallel.tile_size points per task,
+# tiles that interleave the plane so that costs even out), not restated here.
 defaults:
   - parallel_schema
-
-backend: loky
-n_jobs: 2
-tile_size: 32     # points per task; tiles interleave the plane so that costs even out
-address: null
-progress: true
