@@ -7,8 +7,14 @@ from conftest import speed_error
 
 from drillsweep import DrillString, ParameterError, simulate, simulate_point
 from drillsweep.numerics import breaks
+from drillsweep.numerics.jit import from_python
 from drillsweep.outputs import METRIC_INDEX
 from drillsweep.solver import Simulator, SolverOptions
+
+# the ring's pieces, called from Python through their twins (numerics/jit.py)
+meets_break = from_python(breaks.meets_break)
+record = from_python(breaks.record)
+changes_sign_class = from_python(breaks.changes_sign_class)
 
 STABLE = (7.336, 0.6416)  # Table 2, parameter 1: smooth, no switch after the kick
 UNSTABLE = (2.934, 1.099)  # Table 2, parameter 3: a limit cycle through axial rest
@@ -305,13 +311,13 @@ def test_the_ring_of_events_finds_their_images_one_and_two_sectors_on():
     lost = -np.inf
 
     def meets(count, lost_hi, start, end):
-        return breaks.meets_break(events, count, lost_hi, start, end, kick, sector, 0.0)
+        return meets_break(events, count, lost_hi, start, end, kick, sector, 0.0)
 
     assert meets(0, lost, 2.9, 3.1)  # the kick's third image
     assert meets(0, lost, 3.9, 4.1)  # its fourth, the last one avoided (KICK_LEVELS = 4)
     assert not meets(0, lost, 4.2, 4.4)  # between its images
     assert not meets(0, lost, 4.9, 5.1)  # its fifth
-    count, lost = breaks.record(events, 0, lost, 10.30, 10.31)  # an event between two steps
+    count, lost = record(events, 0, lost, 10.30, 10.31)  # an event between two steps
     assert meets(count, lost, 11.2, 11.305)  # its first image
     assert meets(count, lost, 12.309, 12.4)  # its second
     assert not meets(count, lost, 13.2, 13.4)  # its third, smooth enough for RK4
@@ -319,7 +325,7 @@ def test_the_ring_of_events_finds_their_images_one_and_two_sectors_on():
     # fill the ring with later events at 20.0 ..; the one at 10.3 is overwritten, and the
     # largest angle lost is kept: a step its images could still meet is refused
     for k in range(breaks.EVENT_SLOTS):
-        count, lost = breaks.record(events, count, lost, 20.0 + 0.01 * k, 20.0 + 0.01 * k)
+        count, lost = record(events, count, lost, 20.0 + 0.01 * k, 20.0 + 0.01 * k)
     assert lost == 10.31
     assert meets(count, lost, 12.2, 12.35)  # the lost event's second image
     assert not meets(count, lost, 12.5, 12.6)  # past the lost one's, short of the kept ones'
@@ -332,4 +338,4 @@ def test_the_ring_of_events_finds_their_images_one_and_two_sectors_on():
     [(1.0, 0.0, True), (0.0, 0.0, False), (-1.0, 1.0, True), (2.0, 1.0, False)],
 )
 def test_a_stop_a_start_and_a_reversal_are_events(before, after, changes):
-    assert breaks.changes_sign_class(before, after) == changes
+    assert changes_sign_class(before, after) == changes

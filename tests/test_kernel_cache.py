@@ -87,13 +87,14 @@ import sys
 if sys.argv[1] == "helpers-first":  # compile the helpers on their own, before the kernel
     import numpy as np
     from drillsweep.numerics import delay, statistics
+    from drillsweep.numerics.jit import from_python
     from drillsweep.numerics.layout import N_PAR
     from drillsweep.outputs import N_METRICS
-    delay.hermite(0.1, 0.2, 0.3, 0.4, 0.5, 0.6)
-    delay._hermite_slope(0.1, 0.2, 0.3, 0.4, 0.5, 0.6)
+    from_python(delay.hermite)(0.1, 0.2, 0.3, 0.4, 0.5, 0.6)
+    from_python(delay._hermite_slope)(0.1, 0.2, 0.3, 0.4, 0.5, 0.6)
     par, history = np.ones(N_PAR), np.ones(11)
-    statistics.window_statistics(par, 5, 10, history, history, history, history,
-                                 np.zeros(11, np.int8), 1.0, np.zeros(N_METRICS))
+    from_python(statistics.window_statistics)(par, 5, 10, history, history, history,
+        history, np.zeros(11, np.int8), 1.0, np.zeros(N_METRICS))
 from drillsweep import simulate_point
 for model in ("original", "improved"):
     for depth_of_cut in ("delay", "surface"):
@@ -116,3 +117,12 @@ def test_results_do_not_depend_on_the_order_in_which_functions_were_compiled(tmp
         assert done.returncode == 0, done.stderr
         outputs.append(done.stdout)
     assert outputs[0] == outputs[1]
+
+
+def test_a_piece_refuses_a_call_from_python_and_its_twin_takes_it():
+    from drillsweep.numerics import surface
+    from drillsweep.numerics.jit import from_python
+
+    with pytest.raises(TypeError, match="from_python"):
+        surface.wrap(7, 5)  # a piece has no Python wrapper: refused, not a crash
+    assert from_python(surface.wrap)(7, 5) == 2

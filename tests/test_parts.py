@@ -13,8 +13,12 @@ import pytest
 from drillsweep import DrillString
 from drillsweep.laws import ImprovedLaw, improved, original
 from drillsweep.numerics import delay, layout, surface
-from drillsweep.numerics.delay import delayed_position
-from drillsweep.numerics.surface import init_surface, surface_at
+from drillsweep.numerics.jit import from_python
+
+# the pieces called from Python here, through their twins (numerics/jit.py)
+delayed_position = from_python(delay.delayed_position)
+init_surface = from_python(surface.init_surface)
+surface_at = from_python(surface.surface_at)
 
 ROWS = ImprovedLaw().row_tables(DrillString())
 
@@ -26,7 +30,7 @@ def cutting_factors(
     (by default every row's exact step mean: ``chip_cutoff = resolved_chip_steps = 0``)."""
     law = ImprovedLaw(sawtooth_peak=peak, resolved_chip_steps=resolved, chip_cutoff=cutoff)
     lp, rows = law.kernel_parameters(DrillString(), dt)
-    return parts.factors(lp, rows, phases, turned, depth)
+    return from_python(parts.factors)(lp, rows, phases, turned, depth)
 
 
 def _chip_by_chip_mean(start, advance):
@@ -120,7 +124,7 @@ def test_a_step_that_does_not_turn_forward_takes_the_sawtooth_at_its_start():
         assert torque == pytest.approx(np.dot(ROWS[0], phases[0]), rel=1e-14)
         assert weight == pytest.approx(np.dot(ROWS[1], phases[0]), rel=1e-14)
     lp = original.law_parameters(DrillString())
-    assert original.factors(lp, ROWS, phases, 0.01, 2e-4) == (1.0, 1.0)
+    assert from_python(original.factors)(lp, ROWS, phases, 0.01, 2e-4) == (1.0, 1.0)
 
 
 MEANS = [(1.0, improved.SAWTOOTH_PARTS, 0.5), (2.0, improved.SAWTOOTH_PARTS, 0.5),
@@ -175,9 +179,9 @@ def test_row_weights_sum_to_one_and_phases_advance_by_whole_chips():
     phases[0] = 0.25
     turned, depth = 0.02, 2e-4
     for _ in range(3):  # kept as a pending advance, moved on where they are read
-        improved.advance(np.zeros(improved.N_LAW_PAR), ROWS, phases, turned, depth)
+        from_python(improved.advance)(np.zeros(improved.N_LAW_PAR), ROWS, phases, turned, depth)
     assert np.all(phases[0] == 0.25) and phases[2, 0] == pytest.approx(3 * turned / depth)
-    improved.settle(ROWS, phases)
+    from_python(improved.settle)(ROWS, phases)
     expected = np.mod(0.25 + 3 * turned / depth * ROWS[3], 1.0)
     assert np.allclose(phases[0], expected, rtol=0, atol=1e-12)
     assert np.all((phases[0] >= 0) & (phases[0] < 1)) and phases[2, 0] == 0.0
@@ -203,13 +207,17 @@ def test_the_rows_factors_read_their_phases_moved_on_by_the_pending_advance():
         lazy, eager = start.copy(), start.copy()
         settled = 0
         for turn in turns:
-            improved.advance(lp, ROWS, lazy, turn, depth)
+            from_python(improved.advance)(lp, ROWS, lazy, turn, depth)
             settled += lazy[2, 0] == 0.0
             x = eager[0] + turn / depth * ROWS[3]
             eager[0] = x - np.floor(x)
         assert settled >= 2 and lazy[2, 0] > 0.0  # moved on by the bound, and now pending
-        lazy_factors = improved.SAWTOOTH_PARTS.factors(lp, ROWS, lazy, turned, read_depth)
-        eager_factors = improved.SAWTOOTH_PARTS.factors(lp, ROWS, eager, turned, read_depth)
+        lazy_factors = from_python(improved.SAWTOOTH_PARTS.factors)(
+            lp, ROWS, lazy, turned, read_depth
+        )
+        eager_factors = from_python(improved.SAWTOOTH_PARTS.factors)(
+            lp, ROWS, eager, turned, read_depth
+        )
         assert lazy[2, 0] == 0.0  # the factors moved the phases on before reading them
         gap = np.abs(lazy[0] - eager[0])
         np.testing.assert_array_less(np.minimum(gap, 1.0 - gap), 1e-11)  # phases mod 1
@@ -298,7 +306,7 @@ def _depth_case(formulation):
 
     def depth_of(u1, phi1):
         """The formulation's depth of cut at a candidate (u1, phi1) one step after step i."""
-        return formulation.depth(
+        return from_python(formulation.depth)(
             par, pos, vel, ang, spd, surf, i, (i + 1) * dt, u1, vel[i], phi1, spd[i], dt,
             i - 80, *nodes,
         )  # fmt: skip
@@ -313,7 +321,7 @@ def test_the_kernels_depth_of_cut_moves_with_the_angle_as_its_derivatives_say(fo
     d, j, lag, dd, dlag, key = depth_of(u1, phi1)
     assert dd != 0.0
     for shift, du in [(1e-8, 0.0), (-3e-8, 2e-10)]:
-        assert formulation.same_piece(par, phi1 + shift, key)
+        assert from_python(formulation.same_piece)(par, phi1 + shift, key)
         exact = depth_of(u1 + du, phi1 + shift)
         moved = d + blades * du + dd * shift
         assert abs(moved - exact[0]) <= 1e-4 * abs(dd * shift), (moved, exact[0])
@@ -324,7 +332,7 @@ def test_the_kernels_depth_of_cut_moves_with_the_angle_as_its_derivatives_say(fo
         step_over = (math.floor(phi1 * par[layout.P_NODES_PER_RAD]) + 1.5) / par[
             layout.P_NODES_PER_RAD
         ]
-        assert not formulation.same_piece(par, step_over, key)
+        assert not from_python(formulation.same_piece)(par, step_over, key)
 
 
 @pytest.mark.parametrize("formulation", [delay, surface])
@@ -339,7 +347,7 @@ def test_a_formulation_calls_its_moves_exact_only_where_they_are(formulation):
     start = (math.floor(phi1 / spacing) + 0.05) * spacing  # near a piece's left end
     d, _, _, dd, _, key = depth_of(u1, start)
     shift = 0.9 * spacing
-    assert formulation.same_piece(par, start + shift, key)
+    assert from_python(formulation.same_piece)(par, start + shift, key)
     error = abs(d + dd * shift - depth_of(u1, start + shift)[0])
     exact = error <= 1e-12 * abs(d)
     assert exact == formulation.EXACT_MOVE, (error, d)

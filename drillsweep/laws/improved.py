@@ -68,6 +68,11 @@ STATIONARY_STATES = ("mean_force", "eq2")
 L_PEAK = original.N_LAW_PAR  # peak of S_ck, after the constants of eqs. 2-3
 L_RESOLVED = L_PEAK + 1  # steps per chip from which a row's step average is used as it is
 N_LAW_PAR = L_PEAK + 2
+# the rows of the per-row table (``row_tables``) and of the phases' array
+R_TORQUE, R_WEIGHT, R_ANGLE, R_DEPTH = 0, 1, 2, 3  # weights; chip angle per depth; inverse
+R_TORQUE_HALF, R_WEIGHT_HALF, R_DEPTH_MIN = 4, 5, 6  # the weights times R_ANGLE / 2; min
+N_ROW_TABLE = 7
+PH_PHASE, PH_SCRATCH, PH_PENDING = 0, 1, 2  # rows' phases, scratch, pending advance ([2, 0])
 # a longer step than dt is taken only where every row's chips are this much faster than
 # the rate from which it acts by its mean force alone (``factors_are_steady``)
 STEADY_MARGIN = 1.1
@@ -119,7 +124,7 @@ def unity_value(progress):
 
 @part
 def _row_sums(rows, torque_row, weight_row, phases):
-    """(Σ_k rows[torque_row, k] phases[1, k], Σ_k rows[weight_row, k] phases[1, k]).
+    """(Σ_k rows[torque_row, k] s_k, Σ_k rows[weight_row, k] s_k), s_k = phases[PH_SCRATCH, k].
 
     Each sum is carried in two parts, the even rows' and the odd rows', added at the end:
     the factors are on the step's chain of dependent operations (its predicted angle ->
@@ -130,31 +135,31 @@ def _row_sums(rows, torque_row, weight_row, phases):
     n_rows = rows.shape[1]
     torque_even, torque_odd, weight_even, weight_odd = 0.0, 0.0, 0.0, 0.0
     for k in range(0, n_rows - 1, 2):
-        torque_even += rows[torque_row, k] * phases[1, k]
-        weight_even += rows[weight_row, k] * phases[1, k]
-        torque_odd += rows[torque_row, k + 1] * phases[1, k + 1]
-        weight_odd += rows[weight_row, k + 1] * phases[1, k + 1]
+        torque_even += rows[torque_row, k] * phases[PH_SCRATCH, k]
+        weight_even += rows[weight_row, k] * phases[PH_SCRATCH, k]
+        torque_odd += rows[torque_row, k + 1] * phases[PH_SCRATCH, k + 1]
+        weight_odd += rows[weight_row, k + 1] * phases[PH_SCRATCH, k + 1]
     if n_rows % 2:
-        torque_even += rows[torque_row, n_rows - 1] * phases[1, n_rows - 1]
-        weight_even += rows[weight_row, n_rows - 1] * phases[1, n_rows - 1]
+        torque_even += rows[torque_row, n_rows - 1] * phases[PH_SCRATCH, n_rows - 1]
+        weight_even += rows[weight_row, n_rows - 1] * phases[PH_SCRATCH, n_rows - 1]
     return torque_even + torque_odd, weight_even + weight_odd
 
 
 def _row_parts(integral, value, step_averaged, step_mean):
     """The kernel functions of the rows for a sawtooth shape (integral and value of S)."""
 
-    @part(python=False)
+    @part
     def factors(lp, rows, phases, turned, depth):
         """Row-averaged factors (torque, weight) over a step that turned ``turned`` rad.
 
         ``phases`` (3, K): row 0 holds each cutter row's phase at the start of the step,
         in [0, 1), once ``settle`` has moved it on by the advance ``advance`` keeps in
-        ``phases[2, 0]``; row 1 is scratch space for the rows' integrals (or their S).
+        ``phases[PH_PENDING, 0]``; row 1 is scratch space for the rows' integrals (or their S).
         A step that turns backward or is out of contact advances no row, and so does a
         step whose advance is below 1e-12 chips in some row (the factor is then S at the
         start).
 
-        Row k advances by A_k = (turned / d) · rows[3, k] chips, and its mean S is its
+        Row k advances by A_k = (turned / d) · rows[R_DEPTH, k] chips, and its mean S is its
         integral divided by A_k. A row contributes a blend of that mean and S's mean over
         a chip, weighted by clamp(R A_k − 1, 0, 1) for the law's ``blend_rate`` R (1 / (f_c
         dt) for the chip cutoff f_c): its exact step average from R steps per chip on,
@@ -172,13 +177,13 @@ def _row_parts(integral, value, step_averaged, step_mean):
         resolved = lp[L_RESOLVED]
         n_rows = rows.shape[1]
         scale = turned * (1.0 / depth)
-        if not (turned > 0.0 and depth > 0.0 and scale * rows[6, 0] > 1e-12):
+        if not (turned > 0.0 and depth > 0.0 and scale * rows[R_DEPTH_MIN, 0] > 1e-12):
             settle(rows, phases)
             for k in range(n_rows):
-                phases[1, k] = value(phases[0, k])
-            torque, weight = _row_sums(rows, 0, 1, phases)
+                phases[PH_SCRATCH, k] = value(phases[PH_PHASE, k])
+            torque, weight = _row_sums(rows, R_TORQUE, R_WEIGHT, phases)
             return peak * torque, peak * weight
-        if resolved * scale * rows[6, 0] >= 2.0:
+        if resolved * scale * rows[R_DEPTH_MIN, 0] >= 2.0:
             # every row, the slowest too (rows[6]), advances 2 / R chips or more: each
             # takes S's mean whole, and the weights of rows 0 and 1 sum to one, so both
             # factors are the peak times S's mean over a chip, whatever the angle turned.
@@ -189,15 +194,15 @@ def _row_parts(integral, value, step_averaged, step_mean):
             return full, full
         settle(rows, phases)
         for k in range(n_rows):
-            chips = scale * rows[3, k]
-            exact = integral(phases[0, k], chips)
+            chips = scale * rows[R_DEPTH, k]
+            exact = integral(phases[PH_PHASE, k], chips)
             blend = min(max(resolved * chips - 1.0, 0.0), 1.0)
-            phases[1, k] = exact + blend * (step_mean(chips) - exact)
-        torque, weight = _row_sums(rows, 4, 5, phases)
+            phases[PH_SCRATCH, k] = exact + blend * (step_mean(chips) - exact)
+        torque, weight = _row_sums(rows, R_TORQUE_HALF, R_WEIGHT_HALF, phases)
         inv_scale = peak * (depth / turned)
         return inv_scale * torque, inv_scale * weight
 
-    @part(python=False)
+    @part
     def factors_are_steady(lp, rows, turned, depth):
         """Whether a step of dt that turns ``turned`` rad from a depth of cut ``depth``
         takes every row's S mean whole, with a margin (``STEADY_MARGIN``): ``factors``
@@ -207,7 +212,8 @@ def _row_parts(integral, value, step_averaged, step_mean):
         return (
             turned > 0.0
             and depth > 0.0
-            and lp[L_RESOLVED] * (turned * (1.0 / depth)) * rows[6, 0] >= 2.0 * STEADY_MARGIN
+            and lp[L_RESOLVED] * (turned * (1.0 / depth)) * rows[R_DEPTH_MIN, 0]
+            >= 2.0 * STEADY_MARGIN
         )
 
     return law_parts(
@@ -231,12 +237,12 @@ def start_phases(lp, rows, phases):
     (``ImprovedLaw.stationary``); at phase 0 it would start without any cutting force.
     """
     for k in range(rows.shape[1]):
-        phases[0, k] = 0.5
-    phases[2, 0] = 0.0
+        phases[PH_PHASE, k] = 0.5
+    phases[PH_PENDING, 0] = 0.0
 
 
 # the chips of the slowest row after which ``advance`` moves the rows' phases on (the
-# advance waits in ``phases[2, 0]`` until then). The rounding of that sum and of each
+# advance waits in ``phases[PH_PENDING, 0]`` until then). The rounding of that sum and of each
 # move grows with the run: with the default 6 rows (the fastest breaking 11 times as
 # many chips) a phase was off by about 1e-12 of a chip after 2 000 steps and 4e-12
 # after 20 000 in a check against 80-bit arithmetic, where the advance of every row at
@@ -248,8 +254,8 @@ PENDING_CHIPS = 100.0
 def advance(lp, rows, phases, turned, depth):
     """Move the rows' phases on by the angle turned forward in an accepted step.
 
-    Row k advances by (turned / depth) · rows[3, k] chips: the sum over the steps of
-    turned / depth is kept in ``phases[2, 0]``, and the phases (``phases[0]``) are moved
+    Row k advances by (turned / depth) · rows[R_DEPTH, k] chips: the sum over the steps of
+    turned / depth is kept in ``phases[PH_PENDING, 0]``, and the phases (``phases[0]``) are moved
     on by it (``settle``) only where they are read, by ``factors`` where a row does not
     act by its mean, or once it reaches ``PENDING_CHIPS`` of the slowest row. Where
     every row acts by its mean (most of a map's steps) a step then adds one number
@@ -258,21 +264,21 @@ def advance(lp, rows, phases, turned, depth):
     """
     if turned <= 0.0 or depth <= 0.0:
         return
-    pending = phases[2, 0] + turned * (1.0 / depth)
-    phases[2, 0] = pending
-    if pending * rows[6, 0] > PENDING_CHIPS:
+    pending = phases[PH_PENDING, 0] + turned * (1.0 / depth)
+    phases[PH_PENDING, 0] = pending
+    if pending * rows[R_DEPTH_MIN, 0] > PENDING_CHIPS:
         settle(rows, phases)
 
 
 @part
 def settle(rows, phases):
     """Move each row's phase (``phases[0]``) on by the advance ``advance`` kept."""
-    pending = phases[2, 0]
+    pending = phases[PH_PENDING, 0]
     if pending != 0.0:
         for k in range(rows.shape[1]):
-            x = phases[0, k] + pending * rows[3, k]
-            phases[0, k] = x - np.floor(x)
-        phases[2, 0] = 0.0
+            x = phases[PH_PHASE, k] + pending * rows[R_DEPTH, k]
+            phases[PH_PHASE, k] = x - np.floor(x)
+        phases[PH_PENDING, 0] = 0.0
 
 
 # the sawtooth's factors depend on the angle turned in the step, so the implicit step
@@ -347,19 +353,19 @@ class ImprovedLaw(BitRockLaw):
         """
         radii = self.row_radii(drillstring)
         a = drillstring.bit_radius
-        tables = np.empty((7, self.n_rows))
-        tables[0] = np.diff(radii**2) / a**2
-        tables[1] = np.diff(radii) / a
+        tables = np.empty((N_ROW_TABLE, self.n_rows))
+        tables[R_TORQUE] = np.diff(radii**2) / a**2
+        tables[R_WEIGHT] = np.diff(radii) / a
         half_angle = math.radians(self.crushing_angle) / 2.0
-        tables[2] = 4.0 / ((radii[1:] + radii[:-1]) * math.tan(half_angle))
-        tables[3] = 1.0 / tables[2]
-        tables[4] = 0.5 * tables[0] * tables[2]
-        tables[5] = 0.5 * tables[1] * tables[2]
-        tables[6] = tables[3].min()
+        tables[R_ANGLE] = 4.0 / ((radii[1:] + radii[:-1]) * math.tan(half_angle))
+        tables[R_DEPTH] = 1.0 / tables[R_ANGLE]
+        tables[R_TORQUE_HALF] = 0.5 * tables[R_TORQUE] * tables[R_ANGLE]
+        tables[R_WEIGHT_HALF] = 0.5 * tables[R_WEIGHT] * tables[R_ANGLE]
+        tables[R_DEPTH_MIN] = tables[R_DEPTH].min()
         # the rows must cover the bit face from its axis to its radius: ``factors``
         # (where every row takes its mean) and ``mean_factor`` take each weight row to
         # sum to one
-        for row, name in ((0, "torque"), (1, "weight-on-bit")):
+        for row, name in ((R_TORQUE, "torque"), (R_WEIGHT, "weight-on-bit")):
             if abs(tables[row].sum() - 1.0) > 1e-12:
                 raise ValueError(
                     f"the cutter rows' {name} weights sum to {tables[row].sum():.15g}, not 1: "

@@ -38,7 +38,7 @@ def make_forces(bit_forces, holding_limits):
     ``par[P_REST_PROPORTIONAL]`` is set.
     """
 
-    @part(python=False)
+    @part
     def forces(par, lp, t, u, d, f_t, f_w, branches, stick, rest):
         if rest and not stick and par[P_REST_PROPORTIONAL] != 0.0 and branches[1] != 0.0:
             share = flats_share(par, holding_limits(lp, d, f_t, f_w), t, u, d)

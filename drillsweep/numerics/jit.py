@@ -19,13 +19,15 @@ documented API, checked by ``tests/test_kernel_cache.py``), and the one fast-mat
 licence ``contract`` (LLVM may fuse a multiplication and an addition into one
 instruction with a single rounding; it changes results by rounding only).
 
-Pieces made inside factories (closures over a law's parts, ``python=False``) get no
-CPython wrapper: they are only called from compiled code. Module-level pieces keep it,
-so that the tests can call them on their own.
+Pieces get neither a CPython nor a C wrapper: they are only called from compiled code,
+and the wrappers took a quarter of the kernel's compile time. A test that calls a piece
+from Python calls its twin (``from_python``): the same function with the same flags,
+compiled on its own.
 """
 
 import numpy as np
 from numba import njit
+from numba.core.registry import CPUDispatcher
 
 CONTRACT = {"contract"}
 # constant arguments of a piece: a literal False, True or 0 has a type of its own in
@@ -36,22 +38,51 @@ NO, YES, FIRST = np.bool_(False), np.bool_(True), np.int64(0)
 FLAGS = {"error_model": "numpy", "_nrt": False, "fastmath": CONTRACT}
 
 
-def part(function=None, *, python: bool = True):
+PIECE = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True, **FLAGS}
+
+
+class Piece(CPUDispatcher):
+    """A compiled function without a Python wrapper: calling one from Python would end
+    the interpreter, so it refuses the call instead."""
+
+    def __call__(self, *args, **kwargs):
+        raise TypeError(
+            f"{self.py_func.__qualname__} is a piece of the kernel, callable from compiled "
+            "code only: call drillsweep.numerics.jit.from_python(piece) instead"
+        )
+
+
+def _piece(dispatcher):
+    dispatcher.__class__ = Piece
+    return dispatcher
+
+
+def part(function=None):
     """Compile ``function`` as a piece of the step loop, inlined by LLVM."""
 
     def decorate(f):
-        return njit(forceinline=True, no_cpython_wrapper=not python, **FLAGS)(f)
+        return _piece(njit(forceinline=True, **PIECE)(f))
 
     return decorate if function is None else decorate(function)
 
 
-def cold(function=None, *, python: bool = True):
+def cold(function=None):
     """Compile ``function`` as a piece called (not inlined) from the step loop."""
 
     def decorate(f):
-        return njit(no_cpython_wrapper=not python, **FLAGS)(f)
+        return _piece(njit(**PIECE)(f))
 
     return decorate if function is None else decorate(function)
+
+
+_TWINS: dict = {}
+
+
+def from_python(piece):
+    """The twin of a piece that Python can call: its function, its flags."""
+    if piece not in _TWINS:
+        _TWINS[piece] = njit(**FLAGS)(piece.py_func)
+    return _TWINS[piece]
 
 
 def kernel(function):

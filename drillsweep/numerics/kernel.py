@@ -64,7 +64,7 @@ def make_begin(law, integrator, depth):
     setup, start = integrator.setup, integrator.start
     start_depth, depth_of = depth.start, depth.depth
 
-    @cold(python=False)
+    @cold
     def begin(par, lp, rows, phases, pos, vel, ang, spd, dep, wob, tob, flags, surface):
         j_lag, lower_node, lower_old = start_depth(par, surface)
         start_phases(lp, rows, phases)

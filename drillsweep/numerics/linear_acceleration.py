@@ -42,6 +42,15 @@ from .motion import accelerations
 NAME = "linear_acceleration"
 QN_CONTRACTION = 1e-3  # bound on the contraction of the quasi-Newton iteration
 SIXTH = 1.0 / 6.0
+# the run's constants (``setup``, ``setup_step``) and the memory carried from step to
+# step (``start``, ``remember``), tuples read by these indices
+C_DT, C_BLADES, C_HALF_DT, C_SIXTH_DT2, C_THIRD_DT2, C_INV_JAC_PHI = range(6)
+C_INV_JAC_U_FREE, C_INV_JAC_U_CUT, C_CONVERGED_U, C_CONVERGED_PHI = range(6, 10)
+C_CUT_SCALE_U, C_CUT_SCALE_PHI, C_MOVE_LIMIT, N_CONSTANTS = range(10, 14)
+# the accelerations; their rests (without the cutting term) now, one and two steps
+# back; the steps since a mode switch; the cutting terms' scales; the law's factors
+M_A_U, M_A_PHI, M_S_U, M_S_PHI, M_S_U_PREV, M_S_PHI_PREV, M_S_U_PREV2 = range(7)
+M_S_PHI_PREV2, M_HISTORY, M_CUT_U, M_CUT_PHI, M_F_T, M_F_W, N_MEMORY = range(7, 14)
 
 
 @part
@@ -76,24 +85,20 @@ def within(x0, v0, a0, jerk, tau):
 @part
 def present_accelerations(mem):
     """(Ü, Φ̈) of the present state, from the memory of the last step."""
-    return mem[0], mem[1]
+    return mem[M_A_U], mem[M_A_PHI]
 
 
-def make(law, depth):
-    """The step of the method for the law's and the formulation's kernel functions."""
-    switching, factors = law.switching, law.factors
-    forces = law.forces
+def _make_constants(law):
+    """``setup`` and ``setup_step``: the run's constants for steps of dt, or of h."""
     cutting_per_depth = law.cutting_per_depth
-    step_averaged = law.STEP_AVERAGED
-    depth_of, same_piece, exact_move = depth.depth, depth.same_piece, depth.EXACT_MOVE
 
-    @part(python=False)
+    @part
     def setup(par, lp):
         """Constants of a run's steps of dt: step fractions, quasi-Newton derivatives,
         scales."""
         return setup_step(par, lp, par[P_DT])
 
-    @part(python=False)
+    @part
     def setup_step(par, lp, dt):
         """The same constants for steps of length ``dt`` (a coarse step's, kernel.py)."""
         n = par[P_BLADES]
@@ -131,12 +136,18 @@ def make(law, depth):
             move_limit,
         )  # fmt: skip
 
-    @part(python=False)
+    return setup, setup_step
+
+
+def _make_memory():
+    """``remember``, ``restart`` and ``start``: the predictor's memory."""
+
+    @part
     def remember(cst, mem, a_u, a_phi, d1, f_t, f_w, branches, changed):
         """The predictor's memory after a step: the accelerations split into the cutting
         term c d f and the rest, for the last three steps, and the steps since a mode
         switch."""
-        cut_scale_u, cut_scale_phi = cst[10], cst[11]
+        cut_scale_u, cut_scale_phi = cst[C_CUT_SCALE_U], cst[C_CUT_SCALE_PHI]
         _, _, s_u, s_phi, s_u_prev, s_phi_prev, _, _, history_steps, _, _, _, _ = mem
         cut_phi = branches[0] * cut_scale_phi
         cut_u = branches[2] * cut_scale_u
@@ -146,36 +157,35 @@ def make(law, depth):
             s_u_prev, s_phi_prev, history_steps, cut_u, cut_phi, f_t, f_w,
         )  # fmt: skip
 
-    @part(python=False)
+    @part
     def restart(cst, mem, d, branches):
         """The memory for steps of another length (``cst``) from the present state: its
         accelerations and factors, no history, so the predictor starts constant."""
-        return remember(cst, mem, mem[0], mem[1], d, mem[11], mem[12], branches, True)
+        a_u, a_phi, f_t, f_w = mem[M_A_U], mem[M_A_PHI], mem[M_F_T], mem[M_F_W]
+        return remember(cst, mem, a_u, a_phi, d, f_t, f_w, branches, True)
 
-    @part(python=False)
+    @part
     def start(cst, a_u, a_phi, d, f_t, f_w, branches):
         """The memory at t = 0: no history, so the predictor starts constant."""
-        cut_phi = branches[0] * cst[11]
-        cut_u = branches[2] * cst[10]
+        cut_phi = branches[0] * cst[C_CUT_SCALE_PHI]
+        cut_u = branches[2] * cst[C_CUT_SCALE_U]
         s_u, s_phi = a_u + cut_u * d * f_w, a_phi + cut_phi * d * f_t
         return a_u, a_phi, s_u, s_phi, s_u, s_phi, s_u, s_phi, FIRST, cut_u, cut_phi, f_t, f_w
 
-    @part(python=False)
-    def step(
-        par, lp, rows, phases, pos, vel, ang, spd, dep, surface, i, t1, j_lag, lower_node,
-        lower_old, stick, rest, max_iterations, cst, mem, stride,
-    ):  # fmt: skip
-        """One step from step i: (U, U̇, Φ, Φ̇, d, lag index, t_n, f_t, f_w, Ü, Φ̈,
-        branches, force evaluations, whether the bit stops at U̇ = 0 inside the step) at
-        its end, before the contact logic.
+    return remember, restart, start
 
-        The step's length is the constants' (``cst``, from ``setup`` or ``setup_step``);
-        ``stride`` is the number of stored steps it spans, so that the predictor reads
-        the depth of cut of the last steps of its own length (``mem`` is theirs)."""
-        (
-            dt, n, half_dt, sixth_dt2, third_dt2, inv_jacobian_phi, inv_jacobian_u_free,
-            inv_jacobian_u_cut, converged_u, converged_phi, _, _, move_limit,
-        ) = cst  # fmt: skip
+
+def _make_predictor(law, depth):
+    """``predict``: the step's start for the iteration. The parts of the end state that
+    the end accelerations do not change, the predicted end accelerations, the law's
+    factors over the step, and for a step-averaged law whose factors moved the look-up
+    at the predicted end (``prediction``, which the first evaluation moves)."""
+    factors, step_averaged, depth_of = law.factors, law.STEP_AVERAGED, depth.depth
+
+    @part
+    def predict(par, lp, rows, phases, pos, vel, ang, spd, dep, surface, i, t1, j_lag, lower_node, lower_old, cst, mem, stride):  # fmt: skip  # noqa: E501
+        dt, half_dt, sixth_dt2 = cst[C_DT], cst[C_HALF_DT], cst[C_SIXTH_DT2]
+        third_dt2 = cst[C_THIRD_DT2]
         (
             a_u, a_phi, s_u, s_phi, s_u_prev, s_phi_prev, s_u_prev2, s_phi_prev2,
             history_steps, cut_u, cut_phi, f_t, f_w,
@@ -201,7 +211,8 @@ def make(law, depth):
             su1, sp1, d_pred = s_u, s_phi, dep[i]
         ap1 = sp1 - cut_phi * d_pred * f_t
         au1 = su1 - cut_u * d_pred * f_w
-        p1_a, u1_a, d_a, j_a, lag_a, dd_a, dlag_a, key_a = 0.0, 0.0, 0.0, 0, 0.0, 0.0, 0.0, math.nan
+        p1_a, u1_a, d_a, j_a, lag_a, dd_a, dlag_a = 0.0, 0.0, 0.0, FIRST, 0.0, 0.0, 0.0
+        key_a = math.nan
         # the law's factors over the angle turned to the end predicted with the previous
         # step's factors. For a step-averaged law whose factors moved, the look-up at
         # that end does not wait for them (the processor computes the two side by side),
@@ -222,94 +233,157 @@ def make(law, depth):
         f_t, f_w = f_t_new, f_w_new
         ap1 = sp1 - cut_phi * d_pred * f_t
         au1 = su1 - cut_u * d_pred * f_w
+        bases = (u_base, v_base, p_turn, w_base)
+        prediction = (predicted, p1_a, u1_a, d_a, j_a, lag_a, dd_a, dlag_a, key_a)
+        return bases, au1, ap1, f_t, f_w, prediction
+
+    return predict
+
+
+def _make_evaluation(law, depth):
+    """``evaluate``: one evaluation of a candidate end state and the quasi-Newton
+    update of the end accelerations it gives."""
+    switching, forces = law.switching, law.forces
+    depth_of, same_piece, exact_move = depth.depth, depth.same_piece, depth.EXACT_MOVE
+
+    @part
+    def evaluate(par, lp, pos, vel, ang, spd, surface, i, t1, j_lag, lower_node, lower_old, stick, rest, cst, bases, p0_, au1, ap1, f_t, f_w, prediction, first, branches):  # fmt: skip  # noqa: E501
+        u_base, v_base, p_turn, w_base = bases
+        sixth_dt2, half_dt, n = cst[C_SIXTH_DT2], cst[C_HALF_DT], cst[C_BLADES]
+        predicted, p1_a, u1_a, d_a, j_a, lag_a, dd_a, dlag_a, key_a = prediction
+        u1, v1, p1, w1 = end_state(u_base, v_base, p0_, p_turn, w_base, au1, ap1, sixth_dt2, half_dt)  # fmt: skip  # noqa: E501
+        shift = p1 - p1_a
+        if (
+            predicted
+            and first
+            and (exact_move or abs(dd_a * shift) <= cst[C_MOVE_LIMIT])
+            and same_piece(par, p1, key_a)
+        ):
+            d1 = d_a + n * (u1 - u1_a) + dd_a * shift
+            j_new = j_a
+            lag = lag_a + dlag_a * shift
+        else:
+            d1, j_new, lag, _, _, _ = depth_of(
+                par, pos, vel, ang, spd, surface, i, t1, u1, v1, p1, w1, cst[C_DT], j_lag,
+                lower_node, lower_old,
+            )  # fmt: skip
+        if first:
+            branches = switching(d1, v1, w1, stick, rest)
+        weight, torque = forces(par, lp, t1, u1, d1, f_t, f_w, branches, stick, rest)
+        au_new, ap_new = accelerations(par, t1, u1, v1, p1, w1, weight, torque, stick, rest)
+        # quasi-Newton update: the residual divided by the derivative of the linear
+        # (damping, stiffness, cutting-stiffness) part with respect to a₁
+        inv_jacobian_u = cst[C_INV_JAC_U_CUT] if branches[2] > 0.0 else cst[C_INV_JAC_U_FREE]
+        step_u = (au_new - au1) * inv_jacobian_u
+        step_phi = (ap_new - ap1) * cst[C_INV_JAC_PHI]
+        # the error left after the update is the step times the contraction of the
+        # quasi-Newton iteration, bounded by QN_CONTRACTION (the couplings it leaves
+        # out, through the delayed look-up, are that much weaker); once it is below
+        # the tolerance on the end velocities (relative to V0 and Ω0), the state is
+        # rebuilt from the updated accelerations and accepted
+        converged = (
+            max(abs(step_u) * cst[C_CONVERGED_U], abs(step_phi) * cst[C_CONVERGED_PHI]) < 1.0
+        )
+        state = (u1, v1, p1, w1, d1, j_new, lag)
+        return state, au1 + step_u, ap1 + step_phi, au_new, ap_new, branches, converged
+
+    return evaluate
+
+
+def _make_step(law, depth):
+    """``step``: one step of the method (the iteration to its end accelerations)."""
+    switching = law.switching
+    predict, evaluate = _make_predictor(law, depth), _make_evaluation(law, depth)
+
+    @part
+    def step(
+        par, lp, rows, phases, pos, vel, ang, spd, dep, surface, i, t1, j_lag, lower_node,
+        lower_old, stick, rest, max_iterations, cst, mem, stride,
+    ):  # fmt: skip
+        """One step from step i: (U, U̇, Φ, Φ̇, d, lag index, t_n, f_t, f_w, Ü, Φ̈,
+        branches, force evaluations, whether the bit stops at U̇ = 0 inside the step) at
+        its end, before the contact logic.
+
+        The step's length is the constants' (``cst``, from ``setup`` or ``setup_step``);
+        ``stride`` is the number of stored steps it spans, so that the predictor reads
+        the depth of cut of the last steps of its own length (``mem`` is theirs).
+
+        The branches are chosen at the first candidate end state. A pass that ends
+        against the wear flats' branch it was solved with (eq. 7's H(U̇): unloaded, yet
+        the bit ends moving down; loaded, yet it rises from U̇ ≤ 0) is solved again with
+        the branches of its end state: the flats' flipped, and any other whose condition
+        changed across the pass. A loaded pass from U̇ > 0 that ends rising is a
+        reversal inside the step, which the contact logic settles (it rests, or stops,
+        or, pulled up, keeps W_f to the step's end: a first-order error at the event).
+        If the second pass contradicts its branch too, neither direction of motion is
+        consistent: the bit stops at U̇ = 0 inside the step (Filippov's sliding on the
+        switching surface), and the contact logic holds it there (``stops``), from the
+        unloaded pass, which crosses U̇ = 0. Without convergence (a step across a switch)
+        the last evaluated state and its accelerations are kept; the contact logic
+        resolves the switch.
+        """
+        bases, au1, ap1, f_t, f_w, prediction = predict(
+            par, lp, rows, phases, pos, vel, ang, spd, dep, surface, i, t1, j_lag,
+            lower_node, lower_old, cst, mem, stride,
+        )  # fmt: skip
+        u_base, v_base, p_turn, w_base = bases
+        p0_, v0_ = ang[i], vel[i]
+        sixth_dt2, half_dt = cst[C_SIXTH_DT2], cst[C_HALF_DT]
         branches = (0.0, 0.0, 0.0, 0.0)
-        u1, v1, p1, w1, d1, j_new, lag = 0.0, 0.0, 0.0, 0.0, 0.0, j_lag, 0.0
+        state = (0.0, 0.0, 0.0, 0.0, 0.0, j_lag, 0.0)
         au_new, ap_new = au1, ap1
         evaluations = 0
-        # the branches are chosen at the first candidate end state. A pass that ends
-        # against the wear flats' branch it was solved with (eq. 7's H(U̇): unloaded, yet
-        # the bit ends moving down; loaded, yet it rises from U̇ ≤ 0) is solved again
-        # with the branches of its end state: the flats' flipped, and any other whose
-        # condition changed across the pass. A loaded pass from U̇ > 0 that ends rising
-        # is a reversal inside the step, which the contact logic settles (it rests, or
-        # stops, or, pulled up, keeps W_f to the step's end: a first-order error at the
-        # event). If the second pass contradicts its branch too, neither direction
-        # of motion is consistent: the bit stops at U̇ = 0 inside the step (Filippov's
-        # sliding on the switching surface), and the contact logic holds it there
-        # (``stops``), from the unloaded pass, which crosses U̇ = 0
         resolved_again = False
         stops = False
         first_state = (0.0, 0.0, 0.0, 0.0, 0.0, j_lag, 0.0)
         first_accelerations, first_branches = (0.0, 0.0), branches
         iteration = 0
         for _ in range(2 * max_iterations):
-            u1, v1, p1, w1 = end_state(
-                u_base, v_base, p0_, p_turn, w_base, au1, ap1, sixth_dt2, half_dt
-            )
-            shift = p1 - p1_a
-            if (
-                predicted
-                and iteration == 0
-                and not resolved_again
-                and (exact_move or abs(dd_a * shift) <= move_limit)
-                and same_piece(par, p1, key_a)
-            ):
-                d1 = d_a + n * (u1 - u1_a) + dd_a * shift
-                j_new = j_a
-                lag = lag_a + dlag_a * shift
-            else:
-                d1, j_new, lag, _, _, _ = depth_of(
-                    par, pos, vel, ang, spd, surface, i, t1, u1, v1, p1, w1, dt, j_lag,
-                    lower_node, lower_old,
-                )  # fmt: skip
-            if iteration == 0 and not resolved_again:
-                branches = switching(d1, v1, w1, stick, rest)
-            weight, torque = forces(par, lp, t1, u1, d1, f_t, f_w, branches, stick, rest)
-            au_new, ap_new = accelerations(par, t1, u1, v1, p1, w1, weight, torque, stick, rest)
+            first = iteration == 0 and not resolved_again
+            state, au1, ap1, au_new, ap_new, branches, converged = evaluate(
+                par, lp, pos, vel, ang, spd, surface, i, t1, j_lag, lower_node, lower_old,
+                stick, rest, cst, bases, p0_, au1, ap1, f_t, f_w, prediction, first, branches,
+            )  # fmt: skip
             evaluations += 1
-            # quasi-Newton update: the residual divided by the derivative of the linear
-            # (damping, stiffness, cutting-stiffness) part with respect to a₁
-            inv_jacobian_u = inv_jacobian_u_cut if branches[2] > 0.0 else inv_jacobian_u_free
-            step_u = (au_new - au1) * inv_jacobian_u
-            step_phi = (ap_new - ap1) * inv_jacobian_phi
-            au1 += step_u
-            ap1 += step_phi
-            # the error left after the update is the step times the contraction of the
-            # quasi-Newton iteration, bounded by QN_CONTRACTION (the couplings it leaves
-            # out, through the delayed look-up, are that much weaker); once it is below
-            # the tolerance on the end velocities (relative to V0 and Ω0), the state is
-            # rebuilt from the updated accelerations and accepted
             iteration += 1
-            converged = max(abs(step_u) * converged_u, abs(step_phi) * converged_phi) < 1.0
             if converged:
                 u1, v1, p1, w1 = end_state(
                     u_base, v_base, p0_, p_turn, w_base, au1, ap1, sixth_dt2, half_dt
                 )
+                state = (u1, v1, p1, w1, state[4], state[5], state[6])
                 au_new, ap_new = au1, ap1
             if converged or iteration >= max_iterations:
+                v1, d1 = state[1], state[4]
                 unloaded_sinks = branches[3] == 0.0 and v1 > 0.0
                 loaded_rises = branches[3] != 0.0 and v0_ <= 0.0 and v1 < 0.0
                 if resolved_again:
                     if loaded_rises:
                         stops = True
-                        u1, v1, p1, w1, d1, j_new, lag = first_state
+                        state = first_state
                         (au_new, ap_new), branches = first_accelerations, first_branches
                     elif unloaded_sinks:
                         stops = True
                     break
                 if rest or not d1 > 0.0 or not (unloaded_sinks or loaded_rises):
                     break
-                first_state = (u1, v1, p1, w1, d1, j_new, lag)
+                first_state = state
                 first_accelerations, first_branches = (au_new, ap_new), branches
-                branches = switching(d1, v1, w1, stick, rest)
+                branches = switching(d1, v1, state[3], stick, rest)
                 resolved_again = True
                 iteration = 0
-        # without convergence (a step across a switch) the last evaluated state and its
-        # accelerations are kept; the contact logic resolves the switch
+        u1, v1, p1, w1, d1, j_new, lag = state
         return (
             u1, v1, p1, w1, d1, j_new, lag, f_t, f_w, au_new, ap_new, branches, evaluations, stops
         )  # fmt: skip
 
+    return step
+
+
+def make(law, depth):
+    """The step of the method for the law's and the formulation's kernel functions."""
+    setup, setup_step = _make_constants(law)
+    remember, restart, start = _make_memory()
+    step = _make_step(law, depth)
     return types.SimpleNamespace(
         NAME=NAME,
         IMPLICIT=True,

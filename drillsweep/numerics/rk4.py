@@ -61,23 +61,23 @@ def make(law, depth):
         a_u, a_phi = accelerations(par, t, u, v, phi, w, weight, torque, stick, rest)
         return (0.0 if rest else v), a_u, (0.0 if stick else w), a_phi
 
-    @part(python=False)
+    @part
     def setup(par, lp):
         return (par[P_DT],)
 
-    @part(python=False)
+    @part
     def setup_step(par, lp, dt):
         return (dt,)
 
-    @part(python=False)
+    @part
     def start(cst, a_u, a_phi, d, f_t, f_w, branches):
         return (FIRST,)
 
-    @part(python=False)
+    @part
     def remember(cst, mem, a_u, a_phi, d1, f_t, f_w, branches, changed):
         return mem
 
-    @part(python=False)
+    @part
     def step(
         par, lp, rows, phases, pos, vel, ang, spd, dep, surface, i, t1, j_lag, lower_node,
         lower_old, stick, rest, max_iterations, cst, mem, stride,
@@ -165,15 +165,11 @@ def quintic(coefficients, s):
     return x, v, a
 
 
-def make_coarse(law, depth):
-    """The coarse RK4 step and its fill for the law's and the formulation's kernel
-    functions (module docstring)."""
-    switching = law.switching
-    forces = law.forces
-    depth_of = depth.depth
-    factors_are_steady = law.factors_are_steady
+def _make_smooth_stage(law, depth):
+    """``stage``: (Ü, Φ̈) at a coarse step's stage, and ``smooth_accelerations``."""
+    switching, forces, depth_of = law.switching, law.forces, depth.depth
 
-    @part(python=False)
+    @part
     def smooth_accelerations(par, lp, t, u, v, phi, w, d, f_t, f_w):
         """(Ü, Φ̈) of a bit in contact, neither stuck nor at rest, and its branches."""
         branches = switching(d, v, w, NO, NO)
@@ -181,7 +177,7 @@ def make_coarse(law, depth):
         a_u, a_phi = accelerations(par, t, u, v, phi, w, weight, torque, NO, NO)
         return a_u, a_phi, branches
 
-    @part(python=False)
+    @part
     def stage(par, lp, pos, vel, ang, spd, surface, i, t, u, v, phi, w, tau, j_lag, lower_node, lower_old, f_t, f_w):  # fmt: skip  # noqa: E501
         """(Ü, Φ̈) at a stage state a time ``tau`` after step i."""
         d, _, _, _, _, _ = depth_of(
@@ -191,7 +187,17 @@ def make_coarse(law, depth):
         a_u, a_phi, _ = smooth_accelerations(par, lp, t, u, v, phi, w, d, f_t, f_w)
         return a_u, a_phi
 
-    @part(python=False)
+    return stage, smooth_accelerations
+
+
+def make_coarse(law, depth):
+    """The coarse RK4 step and its fill for the law's and the formulation's kernel
+    functions (module docstring)."""
+    depth_of = depth.depth
+    factors_are_steady = law.factors_are_steady
+    stage, smooth_accelerations = _make_smooth_stage(law, depth)
+
+    @part
     def coarse_step(par, lp, pos, vel, ang, spd, surface, i, h, d0, a_u0, a_phi0, j_lag, lower_node, lower_old, f_t, f_w):  # fmt: skip  # noqa: E501
         """One RK4 step of length h from step i, whose depth of cut and accelerations are
         d0 and (a_u0, a_phi0), with constant factors (f_t, f_w).
@@ -238,7 +244,7 @@ def make_coarse(law, depth):
             n * u0 - d0, -dd0 * w0, n * u1 - d1, -dd1 * w1, rates_known,
         )  # fmt: skip
 
-    @part(python=False)
+    @part
     def fill(par, lp, rows, pos, vel, ang, spd, dep, wob, tob, i, stride, h, a_u0, a_phi0, u1, v1, p1, w1, a_u1, a_phi1, s0, r0, s1, r1, d_margin):  # fmt: skip  # noqa: E501
         """Write the stored steps i+1 .. i+stride−1 inside a coarse step from its ends
         (module docstring); False, and the step is to be discarded, as soon as one of

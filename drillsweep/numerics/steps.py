@@ -63,7 +63,7 @@ def make_fine_step(law, integrator, depth):
     depth_of, step, remember = depth.depth, integrator.step, integrator.remember
     resolve = contacts.resolve
 
-    @cold(python=False)
+    @cold
     def after_switch(par, lp, rows, phases, pos, vel, ang, spd, dep, surface, i, t1, u1, v1, p1, w1, j_lag, lower_node, lower_old, p0, stick, rest):  # fmt: skip  # noqa: E501
         """(d, lag index, t_n, f_t, f_w, branches, Ü, Φ̈) of an end the contact logic
         moved (a stop, a rest, a release): called, not inlined, as it is rare."""
@@ -79,14 +79,14 @@ def make_fine_step(law, integrator, depth):
 
     if integrator.IMPLICIT:
 
-        @part(python=False)
+        @part
         def unmoved_end(par, lp, t1, u1, v1, p1, w1, d1, f_t, f_w, stick, rest, branches, au1, ap1):  # fmt: skip  # noqa: E501
             """An implicit step's end accelerations are its own."""
             return branches, au1, ap1
 
     else:
 
-        @part(python=False)
+        @part
         def unmoved_end(par, lp, t1, u1, v1, p1, w1, d1, f_t, f_w, stick, rest, branches, au1, ap1):  # fmt: skip  # noqa: E501
             """An explicit step's end accelerations are evaluated at its end."""
             branches = switching(d1, v1, w1, stick, rest)
@@ -94,7 +94,7 @@ def make_fine_step(law, integrator, depth):
             a_u, a_phi = accelerations(par, t1, u1, v1, p1, w1, weight, torque, stick, rest)
             return branches, a_u, a_phi
 
-    @part(python=False)
+    @part
     def fine(par, lp, rows, phases, pos, vel, ang, spd, dep, surface, i, max_iterations, cst, motion):  # fmt: skip  # noqa: E501
         stick, rest, branches, mem, j_lag, lower_node, lower_old = motion
         u0, v0, p0, w0 = pos[i], vel[i], ang[i], spd[i]
@@ -128,7 +128,7 @@ def make_store(law, depth):
     moved on to it (the step's values are written before)."""
     commit_depth, advance, in_contact = depth.commit, law.advance, contacts.in_contact
 
-    @part(python=False)
+    @part
     def store(par, lp, rows, phases, vel, spd, dep, flags, surface, ik, uk, pk, u_prev, p_prev, motion, j_new, lag, max_lag, early_stop, acc, before):  # fmt: skip  # noqa: E501
         stick, rest, branches, mem, j_lag, lower_node, lower_old = motion
         dk = dep[ik]
@@ -160,11 +160,11 @@ def make_fine_steps_only(law, integrator, depth):
     store = make_store(law, depth)
     setup = integrator.setup
 
-    @cold(python=False)
+    @cold
     def prepare(par, opt, lp, mem):
         return (setup(par, lp), opt[O_MAX_ITER]), (np.int64(0),)
 
-    @part(python=False)
+    @part
     def take(par, lp, rows, phases, pos, vel, ang, spd, dep, wob, tob, surface, events, i, n_steps, to_block, consts, motion, coarse_state):  # fmt: skip  # noqa: E501
         cst, max_iterations = consts
         end, motion, used = fine(
@@ -173,7 +173,7 @@ def make_fine_steps_only(law, integrator, depth):
         )  # fmt: skip
         return 1, False, end, motion, coarse_state, used
 
-    @part(python=False)
+    @part
     def commit(par, lp, rows, phases, pos, vel, ang, spd, dep, wob, tob, flags, surface, events, i, stride, taken, end, motion, max_lag, early_stop, acc, before, consts, coarse_state):  # fmt: skip  # noqa: E501
         u1, v1, p1, w1, d1, j_new, lag, a_u, a_phi = end
         ik = i + 1
@@ -188,7 +188,7 @@ def make_fine_steps_only(law, integrator, depth):
     return prepare, take, commit
 
 
-@part(python=False)
+@part
 def may_attempt(par, i, n_steps, to_block, coarse, motion, a_u0, a_phi0, dep_i, v0, w0, d_margin, h):  # fmt: skip  # noqa: E501
     """Whether a coarse step may start at stored step i (both kinds): more than one
     stored step long, not stuck, not at rest, within the run and the check interval,
@@ -229,13 +229,12 @@ def make_coarse_steps(law, integrator, depth):
     accelerations at the last coarse step's start).
     """
     fine = make_fine_step(law, integrator, depth)
-    store = make_store(law, depth)
     setup, setup_step, step = integrator.setup, integrator.setup_step, integrator.step
     remember, restart, within = integrator.remember, integrator.restart, integrator.within
     present_accelerations, switching = integrator.present_accelerations, law.switching
     far_from_switches, keeps_sign = contacts.far_from_switches, contacts.keeps_sign
 
-    @part(python=False)
+    @part
     def stays_in_contact(u0, v0, a0, a1, d0, u1, d1, blades, dt, coarse, inv_h, d_margin):
         """Whether the depth of cut the step fills in (``blade_surface``, with U the
         method's cubic) stays above ``d_margin`` at every stored step inside it."""
@@ -248,13 +247,13 @@ def make_coarse_steps(law, integrator, depth):
                 return False
         return True
 
-    @cold(python=False)
+    @cold
     def prepare(par, opt, lp, mem):
         coarse, h, d_margin, inv_h = coarse_constants(par, opt)
         consts = (setup(par, lp), opt[O_MAX_ITER], coarse, h, setup_step(par, lp, h), d_margin, inv_h)  # fmt: skip  # noqa: E501
         return consts, (mem, False, np.int64(0), 0.0, 0.0)
 
-    @part(python=False)
+    @part
     def take(par, lp, rows, phases, pos, vel, ang, spd, dep, wob, tob, surface, events, i, n_steps, to_block, consts, motion, coarse_state):  # fmt: skip  # noqa: E501
         cst, max_iterations, coarse, h, cst_coarse, d_margin, inv_h = consts
         mem_coarse, in_a_row, retry_at, start_u, start_phi = coarse_state
@@ -309,7 +308,16 @@ def make_coarse_steps(law, integrator, depth):
         )  # fmt: skip
         return 1, False, end, motion, (mem_coarse, False, retry_at, start_u, start_phi), used + used_fine  # fmt: skip  # noqa: E501
 
-    @part(python=False)
+    return prepare, take, _coarse_commit(law, integrator, depth)
+
+
+def _coarse_commit(law, integrator, depth):
+    """The commit of an integrator's coarse step: its stored steps inside on the
+    method's interpolant, the depth of cut with the surface the blade meets linear in
+    time."""
+    store, within = make_store(law, depth), integrator.within
+
+    @part
     def commit(par, lp, rows, phases, pos, vel, ang, spd, dep, wob, tob, flags, surface, events, i, stride, taken, end, motion, max_lag, early_stop, acc, before, consts, coarse_state):  # fmt: skip  # noqa: E501
         u1, v1, p1, w1, d1, j_new, lag, a_u, a_phi = end
         inv_h = consts[6]
@@ -341,7 +349,7 @@ def make_coarse_steps(law, integrator, depth):
             u_prev, p_prev = uk, pk
         return motion, max_lag, acc, before, coarse_state
 
-    return prepare, take, commit
+    return commit
 
 
 def make_higher_order_steps(law, integrator, depth, coarse_method):
@@ -357,15 +365,13 @@ def make_higher_order_steps(law, integrator, depth, coarse_method):
     ring has overwritten).
     """
     fine = make_fine_step(law, integrator, depth)
-    store = make_store(law, depth)
     setup, remember = integrator.setup, integrator.remember
     present_accelerations, factors = integrator.present_accelerations, law.factors
     factors_are_steady = law.factors_are_steady
     coarse_step, fill = coarse_method.coarse_step, coarse_method.fill
-    meets_break, record_event = breaks.meets_break, breaks.record
-    changes_sign_class, far_from_switches = breaks.changes_sign_class, contacts.far_from_switches
+    meets_break, far_from_switches = breaks.meets_break, contacts.far_from_switches
 
-    @cold(python=False)
+    @cold
     def prepare(par, opt, lp, mem):
         coarse, h, d_margin, _ = coarse_constants(par, opt)
         sector = 2.0 * math.pi / par[P_BLADES]
@@ -373,7 +379,7 @@ def make_higher_order_steps(law, integrator, depth, coarse_method):
         consts = (setup(par, lp), opt[O_MAX_ITER], coarse, h, d_margin, sector, after_events)
         return consts, (np.int64(0), np.int64(0), -math.inf)
 
-    @part(python=False)
+    @part
     def take(par, lp, rows, phases, pos, vel, ang, spd, dep, wob, tob, surface, events, i, n_steps, to_block, consts, motion, coarse_state):  # fmt: skip  # noqa: E501
         cst, max_iterations, coarse, h, d_margin, sector, after_events = consts
         retry_at, n_events, lost_hi = coarse_state
@@ -438,7 +444,16 @@ def make_higher_order_steps(law, integrator, depth, coarse_method):
         )  # fmt: skip
         return 1, False, end, motion, (retry_at, n_events, lost_hi), used + used_fine
 
-    @part(python=False)
+    return prepare, take, _higher_order_commit(law, depth)
+
+
+def _higher_order_commit(law, depth):
+    """The commit of a higher-order coarse step (its stored steps inside written by its
+    fill), recording the contact events of every stored step in the ring."""
+    store, record_event = make_store(law, depth), breaks.record
+    changes_sign_class = breaks.changes_sign_class
+
+    @part
     def commit(par, lp, rows, phases, pos, vel, ang, spd, dep, wob, tob, flags, surface, events, i, stride, taken, end, motion, max_lag, early_stop, acc, before, consts, coarse_state):  # fmt: skip  # noqa: E501
         u1, v1, p1, w1, d1, j_new, lag, a_u, a_phi = end
         after_events = consts[6]
@@ -465,4 +480,4 @@ def make_higher_order_steps(law, integrator, depth, coarse_method):
             u_prev, p_prev = uk, pk
         return motion, max_lag, acc, before, (retry_at, n_events, lost_hi)
 
-    return prepare, take, commit
+    return commit
