@@ -15,11 +15,11 @@ import numpy as np
 import xarray as xr
 
 from ._version import __version__
-from .axes import PLANE_AXES
 from .labels import cf_attributes, classify_many
 from .linear_stability import growth_rates, linear_stability_map, stability_boundary
 from .outputs import HALF_RANGES, LABEL_CODES, METRIC_INDEX, METRICS, RENAMED, STATUS_NAMES
 from .plane import to_dimensional
+from .units import PLANE_AXES
 from .validation import ParameterError
 
 

@@ -36,7 +36,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from ._version import __version__
-from .axes import PLANE_AXES, Axis, combinations, parameter_axes, plane_axes, plane_points
+from .axes import Axis, combinations, parameter_axes, plane_axes, plane_points
 from .checks import (
     CHECK_MODES,
     DETERMINED,
@@ -56,6 +56,7 @@ from .parameters import DrillString
 from .plane import to_dimensional
 from .solver import Simulator, SolverOptions
 from .storage import NOT_PHYSICS, UNKNOWN_HOST, flatten, load_tiles, save_tile
+from .units import PLANE_AXES
 from .validation import ParameterError, check_choice, check_integer, check_real
 
 BACKENDS = ("loky", "dask")
