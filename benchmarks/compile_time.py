@@ -3,17 +3,28 @@
 Each figure is one fresh Python process with its own, empty numba cache directory (the
 first run on a fresh clone), then a second process on the same, now filled, directory
 (every later run): the time from ``import drillsweep`` to a kernel ready to run, for
-the default configuration (improved law, linear acceleration, delay) and the original
-law. ``make bench`` stores them in the ``compile`` section of ``results/bench.json``.
+the default configuration of each law (linear acceleration, the surface formulation,
+no coarse steps). ``make bench`` stores them in the ``compile`` section of
+``results/bench.json``.
+
+``--baseline DIR`` times a second checkout of drillsweep (``git worktree add DIR REV``)
+in the same run, its probes alternating with this tree's, ``--rounds`` times each, and
+reports the ratio of the medians: the host's speed changes by several times between
+hosts and by tens of percent within minutes on one, so only a ratio measured in one run
+says what a change of the code did.
 """
 
+import argparse
 import json
 import os
+import platform
+import statistics
 import subprocess
 import sys
 import tempfile
+from pathlib import Path
 
-from report import write_section
+from report import ROOT, write_section
 
 PROBE = """
 import json, sys, time
@@ -29,36 +40,81 @@ print(json.dumps({"import_s": imported - start, "kernel_s": ready - imported,
 """
 
 
-def _probe(model: str, cache: str) -> dict:
-    env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+def _probe(tree: Path, model: str, cache: str) -> dict:
+    env = {**os.environ, "NUMBA_CACHE_DIR": cache, "PYTHONPATH": str(tree)}
     out = subprocess.run(
-        [sys.executable, "-c", PROBE, model], env=env, capture_output=True, text=True, check=True
+        [sys.executable, "-c", PROBE, model],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=tree,
     )
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def run() -> dict:
-    results = {}
+def _first_and_later(tree: Path, model: str) -> tuple[dict, dict]:
+    with tempfile.TemporaryDirectory(prefix="numba-cache-") as cache:
+        first = _probe(tree, model, cache)
+        later = _probe(tree, model, cache)
+    if not first["compiled"] or later["compiled"]:
+        raise RuntimeError(f"{tree} {model}: the cache did not behave ({first}, {later})")
+    return first, later
+
+
+def run(baseline: Path | None = None, rounds: int = 1) -> dict:
+    trees = {"this": ROOT} if baseline is None else {"this": ROOT, "baseline": baseline}
+    results = {"host": platform.processor() or platform.machine(), "rounds": rounds}
     for model in ("improved", "original"):
-        with tempfile.TemporaryDirectory(prefix="numba-cache-") as cache:
-            first = _probe(model, cache)
-            later = _probe(model, cache)
-        if not first["compiled"] or later["compiled"]:
-            raise RuntimeError(f"{model}: the cache did not behave ({first}, {later})")
-        results[model] = {
-            "first_run_compile_s": round(first["kernel_s"], 2),
-            "cached_load_s": round(later["kernel_s"], 3),
-            "import_s": round(later["import_s"], 2),
+        times = {name: [] for name in trees}
+        loads, imports = [], []
+        for _ in range(rounds):
+            for name, tree in trees.items():  # alternating, so that both see the same host
+                first, later = _first_and_later(tree, model)
+                times[name].append(first["kernel_s"])
+                if name == "this":
+                    loads.append(later["kernel_s"])
+                    imports.append(later["import_s"])
+        figures = {
+            "first_run_compile_s": round(statistics.median(times["this"]), 2),
+            "cached_load_s": round(statistics.median(loads), 3),
+            "import_s": round(statistics.median(imports), 2),
         }
+        if baseline is not None:
+            figures["baseline_first_run_compile_s"] = round(
+                statistics.median(times["baseline"]), 2
+            )
+            figures["ratio_to_baseline"] = round(
+                statistics.median(times["this"]) / statistics.median(times["baseline"]), 3
+            )
+        results[model] = figures
+    if baseline is not None:
+        results["baseline"] = subprocess.run(
+            ["git", "-C", str(baseline), "rev-parse", "--short", "HEAD"],
+            capture_output=True,
+            text=True,
+        ).stdout.strip()
     return results
 
 
 if __name__ == "__main__":
-    results = run()
-    for model, figures in results.items():
-        print(
+    parser = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
+    parser.add_argument("output", nargs="?", help="results/bench.json to store the section in")
+    parser.add_argument("--baseline", type=Path, help="a checkout of the code to compare with")
+    parser.add_argument("--rounds", type=int, default=1, help="probes per tree and law")
+    args = parser.parse_args()
+    results = run(args.baseline, args.rounds)
+    for model in ("improved", "original"):
+        figures = results[model]
+        line = (
             f"{model:9s} kernel: compiled in {figures['first_run_compile_s']:.1f} s on a first "
             f"run, loaded in {figures['cached_load_s']:.2f} s from the cache"
         )
-    if len(sys.argv) > 1:
-        write_section(sys.argv[1], "compile", results)
+        if "ratio_to_baseline" in figures:
+            line += (
+                f"; the baseline {figures['baseline_first_run_compile_s']:.1f} s "
+                f"(ratio {figures['ratio_to_baseline']:.2f})"
+            )
+        print(line)
+    if args.output:
+        write_section(args.output, "compile", results)

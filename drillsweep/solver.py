@@ -204,7 +204,7 @@ class SolverOptions:
         """Stored steps per coarse step at a point: at most ``coarse_steps``, resolving the
         stationary delay t_n0 by ``min_steps_per_delay`` as dt does, and, where the early
         stops are on, dividing the check interval (a coarse step never crosses its end)."""
-        delay = 2.0 * math.pi / (drillstring.n_blades * rotation_speed)
+        delay = drillstring.stationary_delay(rotation_speed)
         coarse = max(1, min(self.coarse_steps, int(delay / (self.min_steps_per_delay * self.dt))))
         if self.early_stop:
             while self.check_steps % coarse:
@@ -228,7 +228,7 @@ class SolverOptions:
 
     def check_resolves_delay(self, rotation_speed: float, drillstring: DrillString) -> None:
         """Raise unless dt resolves the stationary delay t_n0 = 2π/(nΩ0) by the margin."""
-        delay = 2.0 * math.pi / (drillstring.n_blades * rotation_speed)
+        delay = drillstring.stationary_delay(rotation_speed)
         limit = delay / self.min_steps_per_delay
         if self.dt > limit:
             raise ParameterError(

@@ -109,7 +109,7 @@ class StationaryDrilling:
 
 def uniform_drilling(drillstring: DrillString, rotation_speed: float, feed_velocity: float):
     """(t_n0, d0) of uniform drilling: t_n0 = 2π/(nΩ0), d0 = n V0 t_n0 (eqs. 5-6)."""
-    delay = 2.0 * math.pi / (drillstring.n_blades * rotation_speed)
+    delay = drillstring.stationary_delay(rotation_speed)
     return delay, drillstring.n_blades * feed_velocity * delay
 
 

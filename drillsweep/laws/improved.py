@@ -51,7 +51,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..numerics.jit import part
+from ..numerics.jit import leaf, part
 from ..parameters import DrillString
 from ..validation import check_choice, check_integer, check_real
 from . import original
@@ -78,7 +78,7 @@ PH_PHASE, PH_SCRATCH, PH_PENDING = 0, 1, 2  # rows' phases, scratch, pending adv
 STEADY_MARGIN = 1.1
 
 
-@part
+@leaf
 def sawtooth_integral(progress, advance):
     """Twice the integral of frac(x) for x from ``progress`` (in [0, 1)) to ``progress + advance``.
 
@@ -92,31 +92,31 @@ def sawtooth_integral(progress, advance):
     return whole + (frac - progress) * (frac + progress)
 
 
-@part
+@leaf
 def sawtooth_value(progress):
     """S at phase ``progress``: frac(x) is the phase itself."""
     return progress
 
 
-@part
+@leaf
 def sawtooth_mean_integral(advance):
     """Twice the integral of S's mean (1/2) over an advance: the advance itself."""
     return advance
 
 
-@part
+@leaf
 def unity_mean_integral(advance):
     """Twice the integral of S ≡ 1 over an advance."""
     return 2.0 * advance
 
 
-@part
+@leaf
 def unity_integral(progress, advance):
     """Twice the integral of S ≡ 1 over an advance: 2 × advance."""
     return 2.0 * advance
 
 
-@part
+@leaf
 def unity_value(progress):
     """S ≡ 1."""
     return 1.0

@@ -20,7 +20,7 @@ it) in a ring of ``EVENT_SLOTS`` slots, a scratch array its caller allocates
 ahead (the largest angle of the overwritten events is kept), the step is refused.
 """
 
-from .jit import part
+from .jit import leaf, part
 
 EVENT_SLOTS = 32  # events remembered
 EVENT_LEVELS = 2  # images of an event (one per blade sector) that coarse steps avoid
@@ -40,7 +40,7 @@ def record(events, count, lost_hi, angle_before, angle_after):
     return count + 1, lost_hi
 
 
-@part
+@leaf
 def changes_sign_class(x_before, x_after):
     """Whether x moved between negative, zero and positive (a reversal, a stop or a start)."""
     return (x_before > 0.0) != (x_after > 0.0) or (x_before < 0.0) != (x_after < 0.0)

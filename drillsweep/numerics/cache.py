@@ -3,8 +3,9 @@
 numba keys its cache of a closure by a pickle of the closed-over values, which for
 compiled functions holds a fresh identifier in every process, so a closure would be
 compiled anew in every process. The kernel's cache entry is keyed instead by the names
-of its parts and a digest of the sources of the numerics, the laws and the table of
-outputs (``KeyedCache``, ``PACKAGE_DIGEST``), so that it is found again by every process
+of its parts and a digest of the sources of the numerics, the laws, the table of
+outputs and the modules that pack the kernel's inputs (``solver.py``, ``parameters.py``,
+``plane.py``) (``KeyedCache``, ``PACKAGE_DIGEST``), so that it is found again by every process
 on the machine, and never found after a change of any of those sources. The digest is
 taken when this module is imported, with the parts: a law's layout constants are frozen
 into the compiled code, so code compiled from one version of the sources must never be
@@ -92,7 +93,8 @@ DIGESTED_FILES = sorted(
     {
         *_PACKAGE.glob("numerics/*.py"),
         *_PACKAGE.glob("laws/*.py"),
-        _PACKAGE / "outputs.py",
+        # the kernel's inputs: packed by the solver, from the drill string and the plane
+        *(_PACKAGE / name for name in ("outputs.py", "solver.py", "parameters.py", "plane.py")),
     }
 )
 # taken once, as this module is imported with the parts it assembles: the digest of the

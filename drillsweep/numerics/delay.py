@@ -17,7 +17,7 @@ whether a look-up moved along its derivatives to an angle of the same piece is e
 
 import math
 
-from .jit import part
+from .jit import leaf, part
 from .layout import P_BLADES, P_DT, P_OMEGA0, P_PHI0, P_V0
 
 NAME = "delay"
@@ -26,7 +26,7 @@ NAME = "delay"
 EXACT_MOVE = False
 
 
-@part
+@leaf
 def history_value(j, positions, velocities, dt, slope, offset):
     """Position and velocity at step ``j``; analytic uniform drilling for j < 0."""
     if j >= 0:
@@ -34,7 +34,7 @@ def history_value(j, positions, velocities, dt, slope, offset):
     return offset + slope * j * dt, slope
 
 
-@part
+@leaf
 def hermite(p0, v0, p1, v1, h, theta):
     """The cubic Hermite interpolant of values p and rates v at an interval's ends, at
     the fraction ``theta`` of the interval of length h."""
@@ -48,7 +48,7 @@ def hermite(p0, v0, p1, v1, h, theta):
     )
 
 
-@part
+@leaf
 def _hermite_slope(p0, v0, p1, v1, h, theta):
     t2 = theta * theta
     return (

@@ -6,6 +6,10 @@
   then runs as one function, as fast as with numba's own inlining of the Python IR
   (``inline="always"``), which copies and retypes the callee's whole IR at every call
   site and took two thirds of the kernel's compile time (docs/performance.md).
+* ``leaf``: a piece of a few lines that calls no other piece, inlined by numba into the
+  Python IR of each piece that calls it (``inline="always"``), where copying it costs
+  less than the fixed cost of compiling it on its own (a tenth of a second each: its own
+  pipeline, module and optimisation). It is compiled with the flags of its caller.
 * ``cold``: a piece that runs once per run or at rare events (the start of a run, a
   contact switch, the end of a check interval, the window statistics), compiled on its
   own and called, not inlined, so that the kernel's own code stays small.
@@ -62,6 +66,15 @@ def part(function=None):
 
     def decorate(f):
         return _piece(njit(forceinline=True, **PIECE)(f))
+
+    return decorate if function is None else decorate(function)
+
+
+def leaf(function=None):
+    """Compile ``function`` as a small piece, inlined into its callers' Python IR."""
+
+    def decorate(f):
+        return _piece(njit(inline="always", **PIECE)(f))
 
     return decorate if function is None else decorate(function)
 

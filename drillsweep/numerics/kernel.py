@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from . import cache, delay, linear_acceleration, rk4, steps, surface
-from .jit import FIRST, NO, cold, kernel, part
+from .jit import FIRST, NO, cold, kernel, leaf
 from .layout import (
     DELAY_NOT_FOUND,
     NONFINITE,
@@ -91,7 +91,7 @@ def make_begin(law, integrator, depth):
     return begin
 
 
-@part
+@leaf
 def state_status(end, t1, omega0, v0, u_range):
     """The status of a step's end state: finite, in range, its delay found."""
     u1, v1, p1, w1, d1, j_new, _, _, _ = end

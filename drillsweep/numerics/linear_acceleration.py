@@ -21,7 +21,7 @@ namespaces of kernel functions of a bit-rock law and a depth-of-cut formulation.
 import math
 import types
 
-from .jit import FIRST, part
+from .jit import FIRST, leaf, part
 from .layout import (
     P_BLADES,
     P_CA,
@@ -53,7 +53,7 @@ M_A_U, M_A_PHI, M_S_U, M_S_PHI, M_S_U_PREV, M_S_PHI_PREV, M_S_U_PREV2 = range(7)
 M_S_PHI_PREV2, M_HISTORY, M_CUT_U, M_CUT_PHI, M_F_T, M_F_W, N_MEMORY = range(7, 14)
 
 
-@part
+@leaf
 def end_state(u_base, v_base, p0, p_turn, w_base, a_u1, a_phi1, sixth_dt2, half_dt):
     """(U, U̇, Φ, Φ̇) at the end of a step with end accelerations a₁.
 
@@ -68,7 +68,7 @@ def end_state(u_base, v_base, p0, p_turn, w_base, a_u1, a_phi1, sixth_dt2, half_
     return u1, v1, p1, w1
 
 
-@part
+@leaf
 def within(x0, v0, a0, jerk, tau):
     """(x, ẋ, ẍ) a time ``tau`` into a step: the method's own interpolant.
 
@@ -82,7 +82,7 @@ def within(x0, v0, a0, jerk, tau):
     return x, v, a0 + tau * jerk
 
 
-@part
+@leaf
 def present_accelerations(mem):
     """(Ü, Φ̈) of the present state, from the memory of the last step."""
     return mem[M_A_U], mem[M_A_PHI]
@@ -92,7 +92,7 @@ def _make_constants(law):
     """``setup`` and ``setup_step``: the run's constants for steps of dt, or of h."""
     cutting_per_depth = law.cutting_per_depth
 
-    @part
+    @leaf
     def setup(par, lp):
         """Constants of a run's steps of dt: step fractions, quasi-Newton derivatives,
         scales."""
@@ -142,7 +142,7 @@ def _make_constants(law):
 def _make_memory():
     """``remember``, ``restart`` and ``start``: the predictor's memory."""
 
-    @part
+    @leaf
     def remember(cst, mem, a_u, a_phi, d1, f_t, f_w, branches, changed):
         """The predictor's memory after a step: the accelerations split into the cutting
         term c d f and the rest, for the last three steps, and the steps since a mode
@@ -157,14 +157,14 @@ def _make_memory():
             s_u_prev, s_phi_prev, history_steps, cut_u, cut_phi, f_t, f_w,
         )  # fmt: skip
 
-    @part
+    @leaf
     def restart(cst, mem, d, branches):
         """The memory for steps of another length (``cst``) from the present state: its
         accelerations and factors, no history, so the predictor starts constant."""
         a_u, a_phi, f_t, f_w = mem[M_A_U], mem[M_A_PHI], mem[M_F_T], mem[M_F_W]
         return remember(cst, mem, a_u, a_phi, d, f_t, f_w, branches, True)
 
-    @part
+    @leaf
     def start(cst, a_u, a_phi, d, f_t, f_w, branches):
         """The memory at t = 0: no history, so the predictor starts constant."""
         cut_phi = branches[0] * cst[C_CUT_SCALE_PHI]

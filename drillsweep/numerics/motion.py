@@ -7,7 +7,7 @@ with W and T the bit-rock forces of the law (``laws/``). A bit torsionally stuck
 ``reactions`` recovers from the same equations.
 """
 
-from .jit import part
+from .jit import leaf
 from .layout import (
     P_CA,
     P_CT,
@@ -23,7 +23,7 @@ from .layout import (
 )
 
 
-@part
+@leaf
 def accelerations(par, t, u, v, phi, w, bit_weight, bit_torque, stick, rest):
     """(Ü, Φ̈) for the bit-rock forces (W, T) in the given contact modes.
 
@@ -44,7 +44,7 @@ def accelerations(par, t, u, v, phi, w, bit_weight, bit_torque, stick, rest):
     return a_u, a_phi
 
 
-@part
+@leaf
 def reactions(par, t, u, v, phi, w, a_u, a_phi):
     """(weight on bit [N], torque on bit [N m]) that give the accelerations (Ü, Φ̈).
 

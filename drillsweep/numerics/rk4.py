@@ -20,7 +20,7 @@ is linear between its nodes, whose spacing sets the surface formulation's error)
 import types
 
 from .delay import hermite
-from .jit import FIRST, NO, cold, part
+from .jit import FIRST, NO, cold, leaf, part
 from .layout import P_BLADES, P_DT
 from .linear_acceleration import within
 from .motion import accelerations, reactions
@@ -28,12 +28,12 @@ from .motion import accelerations, reactions
 NAME = "rk4"
 
 
-@part
+@leaf
 def remember_nothing(cst, mem, d, branches):
     return mem
 
 
-@part
+@leaf
 def no_accelerations(mem):
     return 0.0, 0.0
 
@@ -61,19 +61,19 @@ def make(law, depth):
         a_u, a_phi = accelerations(par, t, u, v, phi, w, weight, torque, stick, rest)
         return (0.0 if rest else v), a_u, (0.0 if stick else w), a_phi
 
-    @part
+    @leaf
     def setup(par, lp):
         return (par[P_DT],)
 
-    @part
+    @leaf
     def setup_step(par, lp, dt):
         return (dt,)
 
-    @part
+    @leaf
     def start(cst, a_u, a_phi, d, f_t, f_w, branches):
         return (FIRST,)
 
-    @part
+    @leaf
     def remember(cst, mem, a_u, a_phi, d1, f_t, f_w, branches, changed):
         return mem
 
@@ -134,7 +134,7 @@ def make(law, depth):
     )
 
 
-@part
+@leaf
 def quintic_coefficients(x0, v0, a0, x1, v1, a1, h):
     """The quintic Hermite interpolant of a step's ends (x, ẋ, ẍ at both; exact for
     polynomials of degree 5) as x(s) = x₀ + s h v₀ + s² h² a₀/2 + c₃ s³ + c₄ s⁴ + c₅ s⁵
@@ -154,7 +154,7 @@ def quintic_coefficients(x0, v0, a0, x1, v1, a1, h):
     return x0, hv0, h2a0, c3, c4, c5, 1.0 / h
 
 
-@part
+@leaf
 def quintic(coefficients, s):
     """(x, ẋ, ẍ) of ``quintic_coefficients`` at the fraction ``s`` of the step."""
     x0, hv0, h2a0, c3, c4, c5, inv_h = coefficients

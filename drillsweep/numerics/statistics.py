@@ -9,7 +9,7 @@ intervals. Early stop of a settled motion: below.
 
 import numpy as np
 
-from .jit import FIRST, cold, part
+from .jit import FIRST, cold, leaf, part
 from .layout import (
     B_COUNT,
     B_DEPTH_MAX,
@@ -72,7 +72,7 @@ from .layout import (
 EARLY_STOP_BLOCKS = 3
 
 
-@part
+@leaf
 def start_watch():
     """State of the early-stop test: (last interval's maximum deviation, intervals in a row
     with a falling maximum, entries into stick or out of contact so far)."""
@@ -169,7 +169,7 @@ def window_statistics(par, window, n_end, pos, vel, spd, dep, flags, d0, metrics
 # stops, and its window statistics cover the last window, as at the end of a full run.
 
 
-@part
+@leaf
 def start_block():
     """Empty statistics of a block: the extremes and sums of Φ̇, d and U̇, then the steps
     in stick, at rest and loose, the entries into each, and the steps (``layout.B_*``)."""
@@ -179,7 +179,7 @@ def start_block():
     )  # fmt: skip
 
 
-@part
+@leaf
 def accumulate(acc, s, d, v, f, before):
     """The block's statistics with one more state (Φ̇, d, U̇, flags; flags of the state
     before). Taken in the step loop, where these independent operations cost next to
@@ -196,7 +196,7 @@ def accumulate(acc, s, d, v, f, before):
     )  # fmt: skip
 
 
-@part
+@leaf
 def store_block(blocks, b, acc):
     """Write a block's statistics into ``blocks[b]``."""
     row = blocks[b]  # acc is in the order of layout.B_* (tests/test_kernel.py checks it)

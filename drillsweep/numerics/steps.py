@@ -27,7 +27,7 @@ import math
 import numpy as np
 
 from . import breaks, contacts
-from .jit import NO, cold, part
+from .jit import NO, cold, leaf, part
 from .layout import (
     F_LOOSE,
     F_REST,
@@ -47,7 +47,7 @@ from .statistics import accumulate
 COARSE_DEPTH_MARGIN = 0.25
 
 
-@part
+@leaf
 def blade_surface(u0, d0, u1, d1, blades, inv_h):
     """The surface the blade meets, n U − d, at a coarse step's start and its rate: linear
     in time over the step, the depth of cut inside is n U(τ) − that."""
@@ -79,14 +79,14 @@ def make_fine_step(law, integrator, depth):
 
     if integrator.IMPLICIT:
 
-        @part
+        @leaf
         def unmoved_end(par, lp, t1, u1, v1, p1, w1, d1, f_t, f_w, stick, rest, branches, au1, ap1):  # fmt: skip  # noqa: E501
             """An implicit step's end accelerations are its own."""
             return branches, au1, ap1
 
     else:
 
-        @part
+        @leaf
         def unmoved_end(par, lp, t1, u1, v1, p1, w1, d1, f_t, f_w, stick, rest, branches, au1, ap1):  # fmt: skip  # noqa: E501
             """An explicit step's end accelerations are evaluated at its end."""
             branches = switching(d1, v1, w1, stick, rest)

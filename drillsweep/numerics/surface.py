@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from .jit import part
+from .jit import leaf, part
 from .layout import P_BLADES, P_NODE_SPACING, P_NODES_PER_RAD, P_OMEGA0, P_PHI0, P_V0
 
 NAME = "surface"
@@ -43,7 +43,7 @@ def init_surface(surface, node_spacing, nodes_per_rad, phi0, omega0, v0):
     return k_end, lower_old
 
 
-@part
+@leaf
 def wrap(k, m):
     """k modulo m for an integer-valued float k, as an integer index in [0, m).
 
@@ -62,7 +62,7 @@ def wrap(k, m):
     return index
 
 
-@part
+@leaf
 def node_index(k, m, near_node, near_index):
     """``wrap(k, m)``, from a node ``near_node`` whose index ``near_index`` is known.
 
