@@ -81,9 +81,7 @@ def run(baseline: Path | None = None, rounds: int = 1) -> dict:
             "import_s": round(statistics.median(imports), 2),
         }
         if baseline is not None:
-            figures["baseline_first_run_compile_s"] = round(
-                statistics.median(times["baseline"]), 2
-            )
+            figures["baseline_first_run_compile_s"] = round(statistics.median(times["baseline"]), 2)
             figures["ratio_to_baseline"] = round(
                 statistics.median(times["this"]) / statistics.median(times["baseline"]), 3
             )
