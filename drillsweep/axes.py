@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .laws.base import wear_flats
 from .parameters import DrillString
 from .units import PLANE_AXES, unit_and_name
 from .validation import ParameterError, check_choice, check_integer, check_real
@@ -174,11 +175,11 @@ def plane_points(rows: Axis, columns: Axis, drillstring: DrillString, law, where
         return check_plane_point(column_values.ravel(), row_values.ravel())
     weight = row_values.ravel() * KN
     rotation_speed = column_values.ravel() * RPM
-    if weight.min() <= drillstring.friction_weight:
+    if weight.min() <= wear_flats(drillstring).weight:
         raise ParameterError(
             "grid.weight_on_bit_min",
             float(rows.values.min()),
-            f"> the wear flats' weight W_f = {drillstring.friction_weight / KN:.4g} kN "
+            f"> the wear flats' weight W_f = {wear_flats(drillstring).weight / KN:.4g} kN "
             f"(below it the bit does not drill){where}",
             "kN",
         )

@@ -19,6 +19,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
+from .laws.base import eq2_cutting
 from .outputs import LABEL_CODES, LABEL_NAMES
 from .solver import simulate
 
@@ -249,7 +250,7 @@ def linear_theory_numbers(original_map) -> dict:
     rate = original_map.linear_growth_rate.values
     stable_columns = np.flatnonzero((rate < 0).all(axis=0))
     unstable_columns = np.flatnonzero((rate > 0).any(axis=0))
-    cutting_stiffness = ds.n_blades * ds.cutting_weight_per_depth
+    cutting_stiffness = ds.n_blades * eq2_cutting(ds).weight
     return {
         "rightmost_roots_per_s": {
             name: [rightmost_root(*point).real, rightmost_root(*point).imag]

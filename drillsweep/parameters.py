@@ -170,29 +170,3 @@ class DrillString:
         return (
             2.0 * self.torsional_damping_ratio * math.sqrt(self.torsional_stiffness * self.inertia)
         )
-
-    @property
-    def friction_weight(self) -> float:
-        """Friction part of the weight on bit, W_f = σ a l (eq. 3) [N]."""
-        return self.contact_pressure * self.bit_radius * self.wear_flat_length
-
-    @property
-    def friction_torque(self) -> float:
-        """Friction part of the torque on bit, T_f = μ γ a W_f / 2 (eq. 3) [N m]."""
-        return (
-            self.friction_coefficient
-            * self.wear_flat_orientation
-            * self.bit_radius
-            * self.friction_weight
-            / 2.0
-        )
-
-    @property
-    def cutting_weight_per_depth(self) -> float:
-        """W_c / d = ξ ε a (eq. 2), with d the total depth of cut per revolution [N/m]."""
-        return self.cutting_inclination * self.rock_specific_energy * self.bit_radius
-
-    @property
-    def cutting_torque_per_depth(self) -> float:
-        """T_c / d = ε a² / 2 (eq. 2) [N m / m]."""
-        return self.rock_specific_energy * self.bit_radius**2 / 2.0

@@ -15,6 +15,7 @@ from conftest import speed_error
 
 from drillsweep import DrillString, ParameterError, rightmost_root, simulate, simulate_point
 from drillsweep.laws import ImprovedLaw
+from drillsweep.laws.base import eq2_cutting, wear_flats
 from drillsweep.numerics import layout
 from drillsweep.solver import SolverOptions
 
@@ -178,12 +179,12 @@ def test_sawtooth_halves_the_mean_cutting_force_unless_its_peak_is_two():
     original, w_original = mean_weight("original")
     improved, w_improved = mean_weight("improved")
     _, w_peak2 = mean_weight("improved", sawtooth_peak=2.0)
-    cutting = w_original - ds.friction_weight
+    cutting = w_original - wear_flats(ds).weight
     assert improved.attrs["label"] == "stationary"
     assert improved.attrs["depth_of_cut_mean"] == pytest.approx(
         _stationary_depth(original), rel=1e-3
     )
-    assert w_improved - ds.friction_weight == pytest.approx(cutting / 2, rel=1e-3)
+    assert w_improved - wear_flats(ds).weight == pytest.approx(cutting / 2, rel=1e-3)
     assert w_peak2 == pytest.approx(w_original, rel=1e-4)
 
 
@@ -198,11 +199,11 @@ def test_torsional_stick_holds_within_the_resisting_torque():
     assert np.all(run.rotation_speed.values[stuck] == 0.0)
     # on a stuck bit the drive torque is the bit-rock torque (Φ̈ = Φ̇ = 0) and stays
     # within what cutting and friction can resist
-    capacity = ds.cutting_torque_per_depth * run.depth_of_cut.values + ds.friction_torque
+    capacity = eq2_cutting(ds).torque * run.depth_of_cut.values + wear_flats(ds).torque
     held = stuck[1:] & stuck[:-1]
     torque = run.torque_on_bit.values[1:]
     assert np.all(torque[held] <= capacity[1:][held] * (1 + 1e-9))
-    assert np.all(torque[held] >= -ds.friction_torque * (1 + 1e-9))
+    assert np.all(torque[held] >= -wear_flats(ds).torque * (1 + 1e-9))
     # and no axial penetration while stuck
     assert np.all(run.axial_velocity.values[stuck] <= 0.0)
     assert run.attrs["label"] in ("stick_slip", "stick_slip_and_bit_bounce")
@@ -215,11 +216,11 @@ def test_axial_rest_on_the_wear_flats_takes_a_reaction_within_zero_to_wf():
     assert resting.sum() > 1000
     assert np.all(run.axial_velocity.values[resting] == 0.0)
     held = resting[1:] & resting[:-1]
-    cutting = ds.cutting_weight_per_depth * run.depth_of_cut.values[1:]
+    cutting = eq2_cutting(ds).weight * run.depth_of_cut.values[1:]
     reaction = run.weight_on_bit.values[1:] - cutting
-    tol = 1e-6 * ds.friction_weight
+    tol = 1e-6 * wear_flats(ds).weight
     assert np.all(reaction[held] >= -tol)
-    assert np.all(reaction[held] <= ds.friction_weight + tol)
+    assert np.all(reaction[held] <= wear_flats(ds).weight + tol)
 
 
 # ---- labels of runs whose outcome is known independently ---------------------------------
@@ -280,8 +281,8 @@ def test_forced_stick_is_stick_slip():
         surface.bit_angle.values[reversals] - surface.attrs["rotation_speed_top"] * t
     )
     capacity = (
-        ds.cutting_torque_per_depth * np.maximum(surface.depth_of_cut.values[reversals], 0.0)
-        + ds.friction_torque
+        eq2_cutting(ds).torque * np.maximum(surface.depth_of_cut.values[reversals], 0.0)
+        + wear_flats(ds).torque
     )
     assert np.all(drive > capacity)
     assert surface.attrs["stick_fraction"] == 0.0
@@ -516,7 +517,7 @@ def test_axial_rest_engages_and_holds_instead_of_chattering(point):
     resting = run.resting.values
     held = resting[1:] & resting[:-1]
     assert held.sum() > 1000
-    assert np.max(np.abs(np.diff(run.weight_on_bit.values))[held]) < 1e-3 * ds.friction_weight
+    assert np.max(np.abs(np.diff(run.weight_on_bit.values))[held]) < 1e-3 * wear_flats(ds).weight
 
 
 @pytest.mark.parametrize("dt", [1e-3, 1.25e-4])
@@ -532,11 +533,11 @@ def test_the_wear_flats_carry_w_f_whenever_the_bit_moves_down(point, dt):
     run = simulate(*point, "improved", dt=dt, duration=20.0, window=5.0, early_stop=False)
     v, d = run.axial_velocity.values[1:], run.depth_of_cut.values[1:]
     free = ~run.resting.values[1:] & ~run.stuck.values[1:] & (d > 0)
-    cutting_peak = ds.cutting_weight_per_depth * d  # S ≤ 1: the cutting weight's bound
+    cutting_peak = eq2_cutting(ds).weight * d  # S ≤ 1: the cutting weight's bound
     weight = run.weight_on_bit.values[1:]
     sinking, rising = free & (v > 0), free & (v < 0)
     assert sinking.sum() > 1000 and run.attrs["rest_fraction"] > 0.02
-    assert np.all(weight[sinking] >= ds.friction_weight * (1 - 1e-9))
+    assert np.all(weight[sinking] >= wear_flats(ds).weight * (1 - 1e-9))
     assert np.all(weight[rising] <= cutting_peak[rising] * (1 + 1e-9) + 1e-6)
 
 
@@ -552,11 +553,11 @@ def test_friction_torque_at_rest_is_the_share_of_t_f_the_flats_carry(rest_torque
     held = turning[1:] & turning[:-1]
     assert held.sum() > 1000
     d = run.depth_of_cut.values[1:][held]
-    share = (run.weight_on_bit.values[1:][held] - ds.cutting_weight_per_depth * d) / (
-        ds.friction_weight
+    share = (run.weight_on_bit.values[1:][held] - eq2_cutting(ds).weight * d) / (
+        wear_flats(ds).weight
     )
-    friction = (run.torque_on_bit.values[1:][held] - ds.cutting_torque_per_depth * d) / (
-        ds.friction_torque
+    friction = (run.torque_on_bit.values[1:][held] - eq2_cutting(ds).torque * d) / (
+        wear_flats(ds).torque
     )
     assert 0.05 < share.mean() < 0.95  # the flats carry part of W_f, not all or none
     expected = share if rest_torque == "proportional" else np.ones_like(share)
@@ -581,14 +582,14 @@ def test_a_bit_resting_at_zero_depth_of_cut_stays_on_its_wear_flats():
     alternations = off[1:] & off[:-1] & (rest[1:] != rest[:-1])
     assert alternations.sum() <= 2
     held = at_zero[1:] & at_zero[:-1]
-    share = run.weight_on_bit.values[1:][held] / ds.friction_weight
-    friction = run.torque_on_bit.values[1:][held] / ds.friction_torque
+    share = run.weight_on_bit.values[1:][held] / wear_flats(ds).weight
+    friction = run.torque_on_bit.values[1:][held] / wear_flats(ds).torque
     assert 0.05 < share.mean() < 0.999
     np.testing.assert_allclose(friction, share, atol=1e-9)
     # stuck as well, the bit holds on its flats within the capacity T_f of a stuck bit
     stuck = rest & run.stuck.values & (d == 0.0)
     assert stuck.sum() > 50 and not off[stuck].any()
-    assert np.all(np.abs(run.torque_on_bit.values[stuck]) <= ds.friction_torque * (1 + 1e-9))
+    assert np.all(np.abs(run.torque_on_bit.values[stuck]) <= wear_flats(ds).torque * (1 + 1e-9))
 
 
 def _rock_at(level_angle, angle, position, lo, hi, k, sector):

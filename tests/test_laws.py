@@ -20,10 +20,12 @@ from drillsweep import DrillString, rightmost_root, simulate, stationary_drillin
 from drillsweep.config import register_law_config
 from drillsweep.laws import LAWS, BitRockLaw, original, register_law
 from drillsweep.laws.base import (
+    eq2_cutting,
     inverse_of_eq10,
     linear_cutting_coupling,
     replace_parts,
     scaled_eq2_state,
+    wear_flats,
 )
 from drillsweep.sweep import run
 
@@ -54,15 +56,15 @@ class ToyLaw(BitRockLaw):
         return scaled_eq2_state(drillstring, rotation_speed, feed_velocity, self.coefficient)
 
     def feed_from_weight_on_bit(self, drillstring, weight_on_bit, rotation_speed):
-        w = self.coefficient * drillstring.cutting_weight_per_depth
+        w = self.coefficient * eq2_cutting(drillstring).weight
         return inverse_of_eq10(drillstring, weight_on_bit, rotation_speed, w)
 
     def coupling(self, drillstring, ratio):
         c = self.coefficient
         return linear_cutting_coupling(
             drillstring.n_blades,
-            c * drillstring.cutting_weight_per_depth,
-            c * drillstring.cutting_torque_per_depth,
+            c * eq2_cutting(drillstring).weight,
+            c * eq2_cutting(drillstring).torque,
             ratio,
         )
 
@@ -116,7 +118,7 @@ def test_the_toy_law_starts_from_its_own_equilibrium_and_has_its_own_linear_theo
     assert np.max(np.abs(run_.rotation_speed.values / speed - 1)) < 1e-9
     assert np.max(np.abs(run_.depth_of_cut.values / steady.depth_of_cut - 1)) < 1e-9
     # the kernel's weight on bit is the law's stationary one (eq. 9 with c W_c)
-    cutting = run_.weight_on_bit.values - ds.friction_weight
+    cutting = run_.weight_on_bit.values - wear_flats(ds).weight
     assert np.allclose(cutting, steady.cutting_weight, rtol=1e-9)
     assert law.feed_from_weight_on_bit(ds, steady.weight_on_bit, speed) == pytest.approx(
         steady.feed_velocity, rel=1e-12

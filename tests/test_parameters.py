@@ -5,6 +5,7 @@ import math
 import pytest
 
 from drillsweep import DrillString, ParameterError
+from drillsweep.laws.base import wear_flats
 
 
 def test_lumped_mass_and_inertia_match_the_notes():
@@ -25,10 +26,10 @@ def test_damping_and_friction_constants():
     ds = DrillString()
     assert ds.axial_damping == pytest.approx(2 * 0.1 * math.sqrt(7.0e5 * ds.mass))
     assert ds.torsional_damping == pytest.approx(2 * 0.1 * math.sqrt(940.0 * ds.inertia))
-    assert ds.friction_weight == pytest.approx(7776.0, rel=1e-12)  # σ a l
-    assert ds.friction_torque == pytest.approx(0.6 * 1.0 * 0.108 * 7776.0 / 2)
-    assert DrillString(wear_flat_orientation=2.0).friction_torque == pytest.approx(
-        2 * ds.friction_torque
+    assert wear_flats(ds).weight == pytest.approx(7776.0, rel=1e-12)  # σ a l
+    assert wear_flats(ds).torque == pytest.approx(0.6 * 1.0 * 0.108 * 7776.0 / 2)
+    assert wear_flats(DrillString(wear_flat_orientation=2.0)).torque == pytest.approx(
+        2 * wear_flats(ds).torque
     )
 
 

@@ -57,6 +57,38 @@ from ..parameters import DrillString
 from ..validation import check_real
 
 
+class WearFlats(NamedTuple):
+    """The friction on the wear flats of eq. 3, shared by every law."""
+
+    weight: float  # W_f = σ a l [N]
+    torque: float  # T_f = μ γ a W_f / 2 [N m]
+
+
+def wear_flats(drillstring: DrillString) -> WearFlats:
+    """W_f and T_f of eq. 3 for the drill string's bit and rock."""
+    ds = drillstring
+    weight = ds.contact_pressure * ds.bit_radius * ds.wear_flat_length
+    torque = ds.friction_coefficient * ds.wear_flat_orientation * ds.bit_radius * weight / 2.0
+    return WearFlats(weight, torque)
+
+
+class Eq2Cutting(NamedTuple):
+    """The cutting forces of eq. 2 per unit depth of cut (d the total depth of cut per
+    revolution); the improved law's rows scale them."""
+
+    weight: float  # W_c / d = ξ ε a [N/m]
+    torque: float  # T_c / d = ε a² / 2 [N m / m]
+
+
+def eq2_cutting(drillstring: DrillString) -> Eq2Cutting:
+    """W_c / d and T_c / d of eq. 2 for the drill string's bit and rock."""
+    ds = drillstring
+    return Eq2Cutting(
+        ds.cutting_inclination * ds.rock_specific_energy * ds.bit_radius,
+        ds.rock_specific_energy * ds.bit_radius**2 / 2.0,
+    )
+
+
 class LawParts(NamedTuple):
     """The kernel-side contract of a bit-rock law: its kernel functions (module
     docstring) and whether its factors are step-averaged."""
@@ -123,18 +155,19 @@ def balanced_state(
     """Stationary drilling for given mean cutting forces at d0: W0 from eq. 9, the twist."""
     ds = drillstring
     delay, depth = uniform_drilling(ds, rotation_speed, feed_velocity)
-    weight_on_bit = ds.axial_damping * feed_velocity + cutting_weight + ds.friction_weight
-    twist = -(ds.torsional_damping * rotation_speed + cutting_torque + ds.friction_torque)
+    flats = wear_flats(ds)
+    weight_on_bit = ds.axial_damping * feed_velocity + cutting_weight + flats.weight
+    twist = -(ds.torsional_damping * rotation_speed + cutting_torque + flats.torque)
     return StationaryDrilling(
         rotation_speed=rotation_speed,
         feed_velocity=feed_velocity,
         delay=delay,
         depth_of_cut=depth,
         cutting_weight=cutting_weight,
-        friction_weight=ds.friction_weight,
+        friction_weight=flats.weight,
         weight_on_bit=weight_on_bit,
         cutting_torque=cutting_torque,
-        friction_torque=ds.friction_torque,
+        friction_torque=flats.torque,
         twist_offset=twist / ds.torsional_stiffness,
     )
 
@@ -148,8 +181,8 @@ def scaled_eq2_state(
         drillstring,
         rotation_speed,
         feed_velocity,
-        factor * drillstring.cutting_weight_per_depth * depth,
-        factor * drillstring.cutting_torque_per_depth * depth,
+        factor * eq2_cutting(drillstring).weight * depth,
+        factor * eq2_cutting(drillstring).torque * depth,
     )
 
 
@@ -219,7 +252,8 @@ def inverse_of_eq10(
     """V0 [m/s] from W0 = C_a V0 + w (2π V0/Ω0) + W_f, for a cutting weight w d."""
     ds = drillstring
     check_real("rotation_speed", rotation_speed, lower=0.0, lower_open=True, unit="rad/s")
-    check_real("weight_on_bit", weight_on_bit, lower=ds.friction_weight, unit="N")
-    return (weight_on_bit - ds.friction_weight) / (
+    friction_weight = wear_flats(ds).weight
+    check_real("weight_on_bit", weight_on_bit, lower=friction_weight, unit="N")
+    return (weight_on_bit - friction_weight) / (
         ds.axial_damping + 2.0 * math.pi * weight_per_depth / rotation_speed
     )

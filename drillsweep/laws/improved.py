@@ -57,6 +57,7 @@ from ..validation import check_choice, check_integer, check_real
 from . import original
 from .base import (
     BitRockLaw,
+    eq2_cutting,
     inverse_of_eq10,
     law_parts,
     linear_cutting_coupling,
@@ -398,14 +399,14 @@ class ImprovedLaw(BitRockLaw):
 
     def feed_from_weight_on_bit(self, drillstring, weight_on_bit, rotation_speed):
         """The inverse of the weight-on-bit relation of ``stationary`` (eq. 10)."""
-        weight_per_depth = self._start_factor() * drillstring.cutting_weight_per_depth
+        weight_per_depth = self._start_factor() * eq2_cutting(drillstring).weight
         return inverse_of_eq10(drillstring, weight_on_bit, rotation_speed, weight_per_depth)
 
     def coupling(self, drillstring: DrillString, ratio):
         """Eq. 2's coupling G times the mean factor: the linearised mean cutting forces."""
         return linear_cutting_coupling(
             drillstring.n_blades,
-            self.mean_factor * drillstring.cutting_weight_per_depth,
-            self.mean_factor * drillstring.cutting_torque_per_depth,
+            self.mean_factor * eq2_cutting(drillstring).weight,
+            self.mean_factor * eq2_cutting(drillstring).torque,
             ratio,
         )

@@ -22,10 +22,12 @@ from ..numerics.jit import part
 from ..parameters import DrillString
 from .base import (
     BitRockLaw,
+    eq2_cutting,
     inverse_of_eq10,
     law_parts,
     linear_cutting_coupling,
     scaled_eq2_state,
+    wear_flats,
 )
 
 # layout of the law's kernel parameters
@@ -36,10 +38,10 @@ N_LAW_PAR = 4
 def law_parameters(drillstring: DrillString, size: int = N_LAW_PAR) -> np.ndarray:
     """The constants of eqs. 2-3 in the law's layout (``size`` leaves room for more)."""
     lp = np.zeros(size)
-    lp[L_KW] = drillstring.cutting_weight_per_depth
-    lp[L_KTC] = drillstring.cutting_torque_per_depth
-    lp[L_WF] = drillstring.friction_weight
-    lp[L_TF] = drillstring.friction_torque
+    lp[L_KW] = eq2_cutting(drillstring).weight
+    lp[L_KTC] = eq2_cutting(drillstring).torque
+    lp[L_WF] = wear_flats(drillstring).weight
+    lp[L_TF] = wear_flats(drillstring).torque
     return lp
 
 
@@ -149,13 +151,13 @@ class OriginalLaw(BitRockLaw):
     def feed_from_weight_on_bit(self, drillstring, weight_on_bit, rotation_speed):
         """Eq. 10: V0 = (W0 − W_f) / (C_a + 2π ξ ε a / Ω0)."""
         return inverse_of_eq10(
-            drillstring, weight_on_bit, rotation_speed, drillstring.cutting_weight_per_depth
+            drillstring, weight_on_bit, rotation_speed, eq2_cutting(drillstring).weight
         )
 
     def coupling(self, drillstring: DrillString, ratio):
         return linear_cutting_coupling(
             drillstring.n_blades,
-            drillstring.cutting_weight_per_depth,
-            drillstring.cutting_torque_per_depth,
+            eq2_cutting(drillstring).weight,
+            eq2_cutting(drillstring).torque,
             ratio,
         )

@@ -23,7 +23,21 @@ smooth phases intact. What the rock can resist comes from the law
 """
 
 from .jit import NO, YES, part
-from .layout import P_CA, P_DT, P_KA, P_KT, P_OMEGA0, P_REST_PROPORTIONAL, P_V0, P_W0
+from .layout import (
+    BR_FRICTION_TORQUE,
+    LIM_BACKWARD,
+    LIM_CUT_WEIGHT,
+    LIM_FLATS,
+    LIM_FORWARD,
+    P_CA,
+    P_DT,
+    P_KA,
+    P_KT,
+    P_OMEGA0,
+    P_REST_PROPORTIONAL,
+    P_V0,
+    P_W0,
+)
 
 # solver.rest_torque: the value of par[P_REST_PROPORTIONAL] each reading sets
 REST_TORQUES = {"proportional": 1.0, "full": 0.0}
@@ -40,9 +54,15 @@ def make_forces(bit_forces, holding_limits):
 
     @part
     def forces(par, lp, t, u, d, f_t, f_w, branches, stick, rest):
-        if rest and not stick and par[P_REST_PROPORTIONAL] != 0.0 and branches[1] != 0.0:
+        if (
+            rest
+            and not stick
+            and par[P_REST_PROPORTIONAL] != 0.0
+            and branches[BR_FRICTION_TORQUE] != 0.0
+        ):
             share = flats_share(par, holding_limits(lp, d, f_t, f_w), t, u, d)
-            branches = (branches[0], branches[1] * share, branches[2], branches[3])
+            cut_t, friction_t, cut_w, friction_w = branches
+            branches = (cut_t, friction_t * share, cut_w, friction_w)
         return bit_forces(lp, d, f_t, f_w, branches)
 
     return forces
@@ -76,11 +96,11 @@ def _static_balance(par, t, u, phi, v, d, limits, stick, rest):
     cap_fwd = 0.0
     cap_bwd = 0.0
     if contact:
-        cap_fwd = limits[0]
-        cap_bwd = limits[1]
+        cap_fwd = limits[LIM_FORWARD]
+        cap_bwd = limits[LIM_BACKWARD]
     axial = par[P_W0] - par[P_CA] * v - par[P_KA] * (u - par[P_V0] * t)
     if contact and not stick:
-        axial -= limits[2]
+        axial -= limits[LIM_CUT_WEIGHT]
     return drive, cap_fwd, cap_bwd, axial
 
 
@@ -89,7 +109,7 @@ def _holds(axial, stick, limits):
     """Whether the rock holds a bit at axial rest: the axial force without the wear-flat
     term pushes down, by no more than W_f unless the bit is stuck (then the rock carries
     any downward force)."""
-    return axial >= 0.0 and (stick or axial <= limits[3])
+    return axial >= 0.0 and (stick or axial <= limits[LIM_FLATS])
 
 
 @part
@@ -107,10 +127,10 @@ def flats_share(par, limits, t, u, d):
     The axial force on a bit at rest (``_static_balance`` at U̇ = 0: the cutting weight
     taken off) is α W_f; clipped to [0, 1], outside which the rest ends.
     """
-    if limits[3] <= 0.0:
+    if limits[LIM_FLATS] <= 0.0:
         return 1.0
     _, _, _, held = _static_balance(par, t, u, 0.0, 0.0, d, limits, NO, YES)
-    return min(max(held / limits[3], 0.0), 1.0)
+    return min(max(held / limits[LIM_FLATS], 0.0), 1.0)
 
 
 @part
@@ -176,7 +196,9 @@ def resolve(par, limits, t1, u0, v0, p0, w0, u1, v1, p1, w1, d1, stick, rest, st
             # mean of its start and end accelerations carrying the sign of the start
             # across U̇ = 0: the bit stops at the crossing and goes on from rest with
             # the accelerations of its end state
-            against = (v1 < 0.0 and not stick and axial > limits[3]) or (v1 > 0.0 and axial < 0.0)
+            against = (v1 < 0.0 and not stick and axial > limits[LIM_FLATS]) or (
+                v1 > 0.0 and axial < 0.0
+            )
             if holds or against:
                 u1 = _at_crossing(u0, v0, v1, dt)
                 v1 = 0.0

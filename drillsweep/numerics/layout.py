@@ -28,6 +28,13 @@ N_OPT = 10
 OK, NONFINITE, OUT_OF_RANGE, DELAY_NOT_FOUND = range(4)
 assert len(STATUS_NAMES) == 4
 
+# ---- what a law's kernel functions return (laws/base.py) --------------------------------
+# ``switching``: the Heaviside and sign factors of eqs. 7-8 that act
+BR_CUT_TORQUE, BR_FRICTION_TORQUE, BR_CUT_WEIGHT, BR_FRICTION_WEIGHT = range(4)
+# ``holding_limits``: what the rock resists on a bit at rest (torques forward and
+# backward, the cutting weight, the largest wear-flat reaction W_f)
+LIM_FORWARD, LIM_BACKWARD, LIM_CUT_WEIGHT, LIM_FLATS = range(4)
+
 # ---- per-step flags ----------------------------------------------------------------------
 F_STICK, F_REST, F_LOOSE = 1, 2, 4
 

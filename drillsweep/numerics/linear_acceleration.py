@@ -23,6 +23,9 @@ import types
 
 from .jit import FIRST, leaf, part
 from .layout import (
+    BR_CUT_TORQUE,
+    BR_CUT_WEIGHT,
+    BR_FRICTION_WEIGHT,
     P_BLADES,
     P_CA,
     P_CT,
@@ -149,8 +152,8 @@ def _make_memory():
         switch."""
         cut_scale_u, cut_scale_phi = cst[C_CUT_SCALE_U], cst[C_CUT_SCALE_PHI]
         _, _, s_u, s_phi, s_u_prev, s_phi_prev, _, _, history_steps, _, _, _, _ = mem
-        cut_phi = branches[0] * cut_scale_phi
-        cut_u = branches[2] * cut_scale_u
+        cut_phi = branches[BR_CUT_TORQUE] * cut_scale_phi
+        cut_u = branches[BR_CUT_WEIGHT] * cut_scale_u
         history_steps = 0 if changed else history_steps + 1
         return (
             a_u, a_phi, a_u + cut_u * d1 * f_w, a_phi + cut_phi * d1 * f_t, s_u, s_phi,
@@ -167,8 +170,8 @@ def _make_memory():
     @leaf
     def start(cst, a_u, a_phi, d, f_t, f_w, branches):
         """The memory at t = 0: no history, so the predictor starts constant."""
-        cut_phi = branches[0] * cst[C_CUT_SCALE_PHI]
-        cut_u = branches[2] * cst[C_CUT_SCALE_U]
+        cut_phi = branches[BR_CUT_TORQUE] * cst[C_CUT_SCALE_PHI]
+        cut_u = branches[BR_CUT_WEIGHT] * cst[C_CUT_SCALE_U]
         s_u, s_phi = a_u + cut_u * d * f_w, a_phi + cut_phi * d * f_t
         return a_u, a_phi, s_u, s_phi, s_u, s_phi, s_u, s_phi, FIRST, cut_u, cut_phi, f_t, f_w
 
@@ -273,7 +276,9 @@ def _make_evaluation(law, depth):
         au_new, ap_new = accelerations(par, t1, u1, v1, p1, w1, weight, torque, stick, rest)
         # quasi-Newton update: the residual divided by the derivative of the linear
         # (damping, stiffness, cutting-stiffness) part with respect to a₁
-        inv_jacobian_u = cst[C_INV_JAC_U_CUT] if branches[2] > 0.0 else cst[C_INV_JAC_U_FREE]
+        inv_jacobian_u = (
+            cst[C_INV_JAC_U_CUT] if branches[BR_CUT_WEIGHT] > 0.0 else cst[C_INV_JAC_U_FREE]
+        )
         step_u = (au_new - au1) * inv_jacobian_u
         step_phi = (ap_new - ap1) * cst[C_INV_JAC_PHI]
         # the error left after the update is the step times the contraction of the
@@ -354,8 +359,8 @@ def _make_step(law, depth):
                 au_new, ap_new = au1, ap1
             if converged or iteration >= max_iterations:
                 v1, d1 = state[1], state[4]
-                unloaded_sinks = branches[3] == 0.0 and v1 > 0.0
-                loaded_rises = branches[3] != 0.0 and v0_ <= 0.0 and v1 < 0.0
+                unloaded_sinks = branches[BR_FRICTION_WEIGHT] == 0.0 and v1 > 0.0
+                loaded_rises = branches[BR_FRICTION_WEIGHT] != 0.0 and v0_ <= 0.0 and v1 < 0.0
                 if resolved_again:
                     if loaded_rises:
                         stops = True

@@ -84,7 +84,7 @@ def make(law, depth):
     ):  # fmt: skip
         """One RK4 step from step i (the end accelerations are left to the kernel); always
         of one stored step (no coarse steps: ``COARSE`` is false)."""
-        dt = cst[0]
+        (dt,) = cst
         u0_, v0_, p0_, w0_ = pos[i], vel[i], ang[i], spd[i]
         t0 = i * dt
         h = 0.5 * dt
