@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed
 BENCH_STAMP := $(VENV)/.installed-bench
 
 .DEFAULT_GOAL := help
-.PHONY: help install test lint sweep linear convergence paper bench examples clean
+.PHONY: help install test test-slow test-all lint sweep linear convergence paper bench examples clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | \
@@ -26,8 +26,18 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet --quiet -e '.[dev]'
 	touch $(STAMP)
 
-test: install ## run the test suite
-	$(PY) -m pytest -q
+# the tests on both cores, a test file per worker (the tests of a file share its kernels
+# and fixtures); tests marked slow (other kernel variants, long runs and searches) apart
+PYTEST := $(PY) -m pytest -q -n 2 --dist loadfile
+
+test: install ## the fast tier: every module, the default kernels (minutes)
+	$(PYTEST) -m "not slow"
+
+test-slow: install ## the slow tier: the tests marked slow
+	$(PYTEST) -m slow
+
+test-all: install ## both tiers, in one run
+	$(PYTEST)
 
 lint: install ## check style with ruff
 	$(VENV)/bin/ruff check drillsweep tests benchmarks

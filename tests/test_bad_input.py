@@ -204,6 +204,7 @@ def _numeric_fields(composer):
     return fields
 
 
+@pytest.mark.slow  # a search of 150 examples (about 2 min)
 @settings(
     max_examples=int(os.environ.get("DRILLSWEEP_HYPOTHESIS_EXAMPLES", "150")),
     deadline=None,

@@ -27,6 +27,7 @@ def reference():
     return simulate(*STABLE, integrator="rk4", **{**SMOOTH, "dt": ref_dt}), ref_dt
 
 
+@pytest.mark.slow  # coarse steps of the delay formulation, and an RK4 reference
 def test_a_smooth_run_takes_only_coarse_steps_of_second_order_in_their_length(reference):
     ref, ref_dt = reference
     dt = 5e-4
@@ -44,6 +45,7 @@ def test_a_smooth_run_takes_only_coarse_steps_of_second_order_in_their_length(re
     assert order == pytest.approx(2.0, abs=0.1)
 
 
+@pytest.mark.slow  # the integrator's own coarse steps: a kernel variant of their own
 @pytest.mark.parametrize("depth_of_cut", ["delay", "surface"])
 def test_the_stored_steps_inside_a_coarse_step_lie_on_the_methods_cubic(depth_of_cut):
     """The cubic of a step whose acceleration is linear is the Hermite cubic through its
@@ -67,6 +69,7 @@ def test_the_stored_steps_inside_a_coarse_step_lie_on_the_methods_cubic(depth_of
             assert np.max(np.abs(v[k::coarse][:n] - slope)) < 1e-9 * np.max(np.abs(v))
 
 
+@pytest.mark.slow  # the integrator's own coarse steps: a kernel variant of their own
 def test_a_limit_cycle_through_axial_rest_keeps_its_motion_with_coarse_steps():
     label, fine = simulate_point(*UNSTABLE)
     coarse_label, coarse = simulate_point(*UNSTABLE, coarse_steps=4)
@@ -84,6 +87,7 @@ def test_a_limit_cycle_through_axial_rest_keeps_its_motion_with_coarse_steps():
     assert coarse["force_evaluations_per_step"] < 0.9 * fine["force_evaluations_per_step"]
 
 
+@pytest.mark.slow  # the improved law's kernel with coarse steps
 def test_the_sawtooth_law_takes_steps_of_dt_whatever_coarse_steps_says():
     """Its forces average the chips over the angle a step turns (reading 3)."""
     _, fine = simulate_point(*UNSTABLE, model="improved")
@@ -112,6 +116,7 @@ def test_bad_coarse_steps_name_the_option(options):
         SolverOptions(**options)
 
 
+@pytest.mark.slow  # the integrator's own coarse steps: a kernel variant of their own
 def test_coarse_steps_are_recorded_in_the_run():
     sim = Simulator(options=SolverOptions(coarse_steps=4, **SMOOTH))
     result = sim.run(*STABLE)
@@ -122,7 +127,7 @@ def test_coarse_steps_are_recorded_in_the_run():
 @pytest.mark.parametrize(
     "method",
     [
-        {"coarse_method": "linear_acceleration"},
+        pytest.param({"coarse_method": "linear_acceleration"}, marks=pytest.mark.slow),
         {"coarse_method": "rk4", "coarse_after_events": True},  # between the rests too
     ],
 )
@@ -142,6 +147,7 @@ def test_the_early_stops_fire_at_check_interval_ends_with_coarse_steps(point, st
     assert coarse["coarse_fraction"] > 0.5
 
 
+@pytest.mark.slow  # the integrator's own coarse steps: a kernel variant of their own
 def test_a_point_whose_delay_allows_no_coarse_step_runs_as_with_steps_of_dt():
     # dt = 5 ms resolves t_n0 = 75 ms by 15 steps: a step of 2 dt would resolve it by 7.5
     options = {"dt": 5e-3, "duration": 20.0, "window": 5.0}
@@ -152,6 +158,7 @@ def test_a_point_whose_delay_allows_no_coarse_step_runs_as_with_steps_of_dt():
         assert coarse[name] == pytest.approx(value, rel=1e-12, abs=1e-300), name
 
 
+@pytest.mark.slow  # the integrator's own coarse steps: a kernel variant of their own
 def test_inside_a_coarse_step_the_surface_the_blade_meets_is_linear_in_time():
     """The filled depth of cut is n U − (that surface): n U − d has no curvature inside a
     coarse step, while U and d themselves do."""
@@ -177,6 +184,7 @@ def test_inside_a_coarse_step_the_surface_the_blade_meets_is_linear_in_time():
 RK4_COARSE = {"coarse_method": "rk4"}
 
 
+@pytest.mark.slow  # the delay formulation's RK4 coarse steps, and an RK4 reference
 def test_higher_order_coarse_steps_keep_their_error_as_they_lengthen(reference):
     """RK4 over m steps of dt: far closer to the reference than the fine steps of dt, and
     no worse at 8 dt than at 2 dt (a second-order coarse step loses 16× there). What is
@@ -213,7 +221,7 @@ def _accelerations(run, point):
     return axial, torsional
 
 
-@pytest.mark.parametrize("depth_of_cut", ["delay", "surface"])
+@pytest.mark.parametrize("depth_of_cut", [pytest.param("delay", marks=pytest.mark.slow), "surface"])
 def test_the_stored_steps_inside_a_higher_order_coarse_step_lie_on_the_quintic(depth_of_cut):
     """The quintic Hermite interpolant of each coarse step's ends (positions, velocities,
     accelerations), built here from the stored ends alone, past the kick's kinks, where
@@ -269,6 +277,7 @@ def test_a_limit_cycle_through_axial_rest_keeps_its_motion_with_higher_order_coa
         assert coarse[high] - coarse[low] == pytest.approx(amplitude, rel=0.03)
 
 
+@pytest.mark.slow  # the improved law's kernel with RK4 coarse steps
 def test_the_sawtooth_takes_higher_order_coarse_steps_only_where_its_rows_act_by_their_mean():
     """At the stable point every row's chips are fast enough to act by their mean force,
     and the run takes coarse steps; where no row ever does (a chip cutoff far above any
@@ -282,6 +291,7 @@ def test_the_sawtooth_takes_higher_order_coarse_steps_only_where_its_rows_act_by
     assert coarse == fine
 
 
+@pytest.mark.slow  # the unity sawtooth's kernel with RK4 coarse steps
 def test_the_unity_sawtooth_takes_the_original_laws_higher_order_coarse_steps():
     """With S ≡ 1 the rows add up to eq. 2 (the invariant of tests/test_kernel.py), and
     the coarse steps are taken where the original law takes them."""

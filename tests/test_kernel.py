@@ -34,7 +34,9 @@ def _stationary_depth(run):
 
 @pytest.mark.parametrize("point", [STABLE, UNSTABLE])
 @pytest.mark.parametrize("depth_of_cut", ["delay", "surface"])
-@pytest.mark.parametrize("integrator", ["linear_acceleration", "rk4"])
+@pytest.mark.parametrize(
+    "integrator", ["linear_acceleration", pytest.param("rk4", marks=pytest.mark.slow)]
+)
 def test_unperturbed_drilling_stays_stationary_to_round_off(point, depth_of_cut, integrator):
     run = _run(point, kick=1.0, duration=2.0, depth_of_cut=depth_of_cut, integrator=integrator)
     speed = run.attrs["rotation_speed_top"]
@@ -54,6 +56,7 @@ def smooth_reference():
     return _run(STABLE, dt=ref_dt, integrator="rk4"), ref_dt
 
 
+@pytest.mark.slow  # its reference is an RK4 kernel
 @pytest.mark.parametrize("depth_of_cut", ["delay", "surface"])
 def test_linear_acceleration_method_is_second_order(smooth_reference, depth_of_cut):
     reference, ref_dt = smooth_reference
@@ -66,6 +69,7 @@ def test_linear_acceleration_method_is_second_order(smooth_reference, depth_of_c
     assert order == pytest.approx(2.0, abs=0.05)
 
 
+@pytest.mark.slow  # an RK4 kernel
 def test_the_two_integrators_agree(smooth_reference):
     reference, ref_dt = smooth_reference  # RK4
     kick_size = 0.1 * reference.attrs["rotation_speed_top"]
@@ -80,6 +84,7 @@ def test_the_two_integrators_agree(smooth_reference):
         ((7.0996, 0.6416), 3e-7),  # t_n0 / dt = 15.5, a stable point beside it
     ],
 )
+@pytest.mark.slow  # an RK4 kernel
 def test_rk4_step_of_a_fifteenth_of_the_delay_on_a_smooth_run(point, bound):
     # the step benchmarks/peer_jitcdde.py times against JiTCDDE (5 ms), delay formulation,
     # against the other method at 1/8 ms, whose own error is 2e-8 of the kick. Measured
@@ -154,6 +159,7 @@ def test_improved_law_converges_as_the_step_is_halved():
     assert errors[-1] < 1e-5 * reference.attrs["rotation_speed_top"]
 
 
+@pytest.mark.slow  # the unity sawtooth's kernels, of both formulations
 @pytest.mark.parametrize("point", [STABLE, UNSTABLE])
 @pytest.mark.parametrize("depth_of_cut", ["delay", "surface"])
 def test_improved_law_with_unit_sawtooth_is_the_original_law(point, depth_of_cut):
@@ -756,6 +762,7 @@ def test_run_many_checks_every_point_before_the_first_run(omega0, nu, field):
     assert simulator.kernel_seconds == 0.0  # nothing ran
 
 
+@pytest.mark.slow  # a kernel of its own, compiled here
 def test_the_surfaces_exact_moves_give_the_look_ups_they_replace():
     # the implicit step moves the look-up of a step-averaged law along its derivative
     # instead of repeating it; the surface formulation (EXACT_MOVE) takes the move at

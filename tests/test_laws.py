@@ -29,6 +29,9 @@ from drillsweep.laws.base import (
 )
 from drillsweep.sweep import run
 
+# each test compiles the toy law's kernel, a variant of its own
+pytestmark = pytest.mark.slow
+
 L_COEFFICIENT = original.N_LAW_PAR
 
 

@@ -138,6 +138,7 @@ def test_the_hole_deepens_in_every_cell_of_the_committed_maps(model):
     assert np.all(np.abs(rate[stationary] / feed[stationary] - 1.0) <= tolerance)
 
 
+@pytest.mark.slow  # reruns every undetermined cell of the 200 x 200 maps
 @pytest.mark.parametrize("model", ["original", "improved"])
 def test_undetermined_cells_of_the_committed_maps_keep_their_counts_per_band(model):
     # cells whose label the numerics do not decide are compared by counts, not one by

@@ -211,6 +211,7 @@ def test_a_worker_that_died_while_idle_is_replaced_before_the_next_sweep(tmp_pat
     assert merged["done"].all()
 
 
+@pytest.mark.slow  # three sweeps from the command line (about 1 min)
 def test_a_sweep_with_a_third_axis_resumes_after_sigterm_to_the_uninterrupted_map(tmp_path):
     axis = "+axes.model.crushing_angle=[120.0,150.0]"
     command = [sys.executable, "-m", "drillsweep", *FAST, *SLOW_TILES, axis, "model=improved",
