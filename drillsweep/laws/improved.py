@@ -74,6 +74,10 @@ R_TORQUE, R_WEIGHT, R_ANGLE, R_DEPTH = 0, 1, 2, 3  # weights; chip angle per dep
 R_TORQUE_HALF, R_WEIGHT_HALF, R_DEPTH_MIN = 4, 5, 6  # the weights times R_ANGLE / 2; min
 N_ROW_TABLE = 7
 PH_PHASE, PH_SCRATCH, PH_PENDING = 0, 1, 2  # rows' phases, scratch, pending advance ([2, 0])
+# the rows ``_row_sums`` sums, as int64 values rather than literals, so that its two
+# calls share one compilation
+ROWS_OF_WEIGHTS = (np.int64(R_TORQUE), np.int64(R_WEIGHT))
+ROWS_OF_HALVES = (np.int64(R_TORQUE_HALF), np.int64(R_WEIGHT_HALF))
 # a longer step than dt is taken only where every row's chips are this much faster than
 # the rate from which it acts by its mean force alone (``factors_are_steady``)
 STEADY_MARGIN = 1.1
@@ -182,7 +186,7 @@ def _row_parts(integral, value, step_averaged, step_mean):
             settle(rows, phases)
             for k in range(n_rows):
                 phases[PH_SCRATCH, k] = value(phases[PH_PHASE, k])
-            torque, weight = _row_sums(rows, R_TORQUE, R_WEIGHT, phases)
+            torque, weight = _row_sums(rows, ROWS_OF_WEIGHTS[0], ROWS_OF_WEIGHTS[1], phases)
             return peak * torque, peak * weight
         if resolved * scale * rows[R_DEPTH_MIN, 0] >= 2.0:
             # every row, the slowest too (rows[6]), advances 2 / R chips or more: each
@@ -199,7 +203,7 @@ def _row_parts(integral, value, step_averaged, step_mean):
             exact = integral(phases[PH_PHASE, k], chips)
             blend = min(max(resolved * chips - 1.0, 0.0), 1.0)
             phases[PH_SCRATCH, k] = exact + blend * (step_mean(chips) - exact)
-        torque, weight = _row_sums(rows, R_TORQUE_HALF, R_WEIGHT_HALF, phases)
+        torque, weight = _row_sums(rows, ROWS_OF_HALVES[0], ROWS_OF_HALVES[1], phases)
         inv_scale = peak * (depth / turned)
         return inv_scale * torque, inv_scale * weight
 

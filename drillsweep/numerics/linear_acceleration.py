@@ -101,7 +101,7 @@ def _make_constants(law):
         scales."""
         return setup_step(par, lp, par[P_DT])
 
-    @part
+    @leaf
     def setup_step(par, lp, dt):
         """The same constants for steps of length ``dt`` (a coarse step's, kernel.py)."""
         n = par[P_BLADES]

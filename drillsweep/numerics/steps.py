@@ -128,7 +128,7 @@ def make_store(law, depth):
     moved on to it (the step's values are written before)."""
     commit_depth, advance, in_contact = depth.commit, law.advance, contacts.in_contact
 
-    @part
+    @leaf
     def store(par, lp, rows, phases, vel, spd, dep, flags, surface, ik, uk, pk, u_prev, p_prev, motion, j_new, lag, max_lag, early_stop, acc, before):  # fmt: skip  # noqa: E501
         stick, rest, branches, mem, j_lag, lower_node, lower_old = motion
         dk = dep[ik]
@@ -164,7 +164,7 @@ def make_fine_steps_only(law, integrator, depth):
     def prepare(par, opt, lp, mem):
         return (setup(par, lp), opt[O_MAX_ITER]), (np.int64(0),)
 
-    @part
+    @leaf
     def take(par, lp, rows, phases, pos, vel, ang, spd, dep, wob, tob, surface, events, i, n_steps, to_block, consts, motion, coarse_state):  # fmt: skip  # noqa: E501
         cst, max_iterations = consts
         end, motion, used = fine(
@@ -173,7 +173,7 @@ def make_fine_steps_only(law, integrator, depth):
         )  # fmt: skip
         return 1, False, end, motion, coarse_state, used
 
-    @part
+    @leaf
     def commit(par, lp, rows, phases, pos, vel, ang, spd, dep, wob, tob, flags, surface, events, i, stride, taken, end, motion, max_lag, early_stop, acc, before, consts, coarse_state):  # fmt: skip  # noqa: E501
         u1, v1, p1, w1, d1, j_new, lag, a_u, a_phi = end
         ik = i + 1

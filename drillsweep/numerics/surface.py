@@ -27,7 +27,7 @@ EXACT_MOVE = True
 NO_NODE = -(2**62)  # lower_node after backward motion: every node holds what the blade sees
 
 
-@part
+@leaf
 def init_surface(surface, node_spacing, nodes_per_rad, phi0, omega0, v0):
     """Fill the sector with the helix left by uniform drilling up to t = 0.
 
@@ -141,7 +141,7 @@ def cut_surface(
     return lower_node, lower_old, lower_index
 
 
-@part
+@leaf
 def start(par, surface):
     """The helix of uniform drilling; no lag to track."""
     lower_node, lower_old = init_surface(
@@ -172,7 +172,7 @@ def same_piece(par, phi1, key):
     return np.floor(phi1 * par[P_NODES_PER_RAD]) == key
 
 
-@part
+@leaf
 def commit(par, surface, p0, u0, p1, u1, j_new, lag, j_lag, lower_node, lower_old, max_lag):
     """After an accepted step: lower the surface where the blade passed; the index state
     ``j_lag`` follows ``lower_node``."""
