@@ -17,7 +17,6 @@ says what a change of the code did.
 import argparse
 import json
 import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -25,6 +24,8 @@ import tempfile
 from pathlib import Path
 
 from report import ROOT, write_section
+
+from drillsweep.sweep import compute_host
 
 PROBE = """
 import json, sys, time
@@ -64,7 +65,7 @@ def _first_and_later(tree: Path, model: str) -> tuple[dict, dict]:
 
 def run(baseline: Path | None = None, rounds: int = 1) -> dict:
     trees = {"this": ROOT} if baseline is None else {"this": ROOT, "baseline": baseline}
-    results = {"host": platform.processor() or platform.machine(), "rounds": rounds}
+    results = {"host": compute_host(), "rounds": rounds}
     for model in ("improved", "original"):
         times = {name: [] for name in trees}
         loads, imports = [], []
