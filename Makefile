@@ -26,17 +26,19 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet --quiet -e '.[dev]'
 	touch $(STAMP)
 
-# the tests on both cores, a test file per worker (the tests of a file share its kernels
-# and fixtures); tests marked slow (other kernel variants, long runs and searches) apart
+# the tests on both cores (pytest-xdist), a test file to a worker: a file's tests share
+# its fixtures and kernels. The fast tier compiles four kernels (each law's default, and
+# the original law's delay formulation and RK4 coarse steps); a test that compiles another
+# one, or runs for minutes, is marked slow
 PYTEST := $(PY) -m pytest -q -n 2 --dist loadfile
 
-test: install ## the fast tier: every module, the default kernels (minutes)
+test: install ## the fast tests, those not marked slow (2-4 min)
 	$(PYTEST) -m "not slow"
 
-test-slow: install ## the slow tier: the tests marked slow
+test-slow: install ## the tests marked slow: other kernels, long runs and searches
 	$(PYTEST) -m slow
 
-test-all: install ## both tiers, in one run
+test-all: install ## every test, both tiers in one run
 	$(PYTEST)
 
 lint: install ## check style with ruff

@@ -16,6 +16,46 @@ FAST = [
 ]
 
 
+# the kernels the fast tier (make test: the tests not marked slow) compiles, each costing
+# 10-60 s from an empty cache: each law's default, and the original law's delay formulation
+# and RK4 coarse steps (numerics.cache.cache_key, without the digest)
+FAST_KERNELS = (
+    "original/linear_acceleration/surface",
+    "improved-sawtooth/linear_acceleration/surface",
+    "original/linear_acceleration/delay",
+    "original/linear_acceleration/surface/coarse-rk4",
+)
+
+
+@pytest.fixture(autouse=True)
+def _fast_tier_kernels(request, monkeypatch):
+    """A test not marked slow fails if it builds a simulator of another kernel (in this
+    process, outside the fixtures of a wider scope): mark it ``@pytest.mark.slow``."""
+    if request.node.get_closest_marker("slow") is not None:
+        yield
+        return
+    from drillsweep import solver
+    from drillsweep.numerics.cache import cache_key
+
+    built, others = solver.kernel_for, []
+
+    def kernel_for(*args, **kwargs):
+        dispatcher = built(*args, **kwargs)
+        variant = cache_key(dispatcher).rsplit("/", 1)[0]
+        if variant not in FAST_KERNELS:
+            others.append(variant)
+        return dispatcher
+
+    monkeypatch.setattr(solver, "kernel_for", kernel_for)
+    yield
+    if others:
+        pytest.fail(
+            f"the kernel {others[0]} is not one of the fast tier's (conftest.FAST_KERNELS): "
+            "mark the test @pytest.mark.slow",
+            pytrace=False,
+        )
+
+
 @pytest.fixture
 def composer():
     """``composer(*overrides)``: the composed configuration, as ``python -m drillsweep``."""
