@@ -24,10 +24,8 @@ coarse step's fill wrote the stored steps inside it.
 
 import math
 
-import numpy as np
-
 from . import breaks, contacts
-from .jit import NO, cold, leaf, part
+from .jit import FIRST, NO, cold, leaf, part
 from .layout import (
     F_LOOSE,
     F_REST,
@@ -162,7 +160,7 @@ def make_fine_steps_only(law, integrator, depth):
 
     @cold
     def prepare(par, opt, lp, mem):
-        return (setup(par, lp), opt[O_MAX_ITER]), (np.int64(0),)
+        return (setup(par, lp), opt[O_MAX_ITER]), (FIRST,)
 
     @leaf
     def take(par, lp, rows, phases, pos, vel, ang, spd, dep, wob, tob, surface, events, i, n_steps, to_block, consts, motion, coarse_state):  # fmt: skip  # noqa: E501
@@ -189,7 +187,7 @@ def make_fine_steps_only(law, integrator, depth):
 
 
 @part
-def may_attempt(par, i, n_steps, to_block, coarse, motion, a_u0, a_phi0, dep_i, v0, w0, d_margin, h):  # fmt: skip  # noqa: E501
+def may_attempt(i, n_steps, to_block, coarse, motion, a_u0, a_phi0, dep_i, v0, w0, d_margin, h):  # fmt: skip  # noqa: E501
     """Whether a coarse step may start at stored step i (both kinds): more than one
     stored step long, not stuck, not at rest, within the run and the check interval,
     clear of every switch of the contact laws."""
@@ -251,7 +249,7 @@ def make_coarse_steps(law, integrator, depth):
     def prepare(par, opt, lp, mem):
         coarse, h, d_margin, inv_h = coarse_constants(par, opt)
         consts = (setup(par, lp), opt[O_MAX_ITER], coarse, h, setup_step(par, lp, h), d_margin, inv_h)  # fmt: skip  # noqa: E501
-        return consts, (mem, False, np.int64(0), 0.0, 0.0)
+        return consts, (mem, False, FIRST, 0.0, 0.0)
 
     @part
     def take(par, lp, rows, phases, pos, vel, ang, spd, dep, wob, tob, surface, events, i, n_steps, to_block, consts, motion, coarse_state):  # fmt: skip  # noqa: E501
@@ -262,7 +260,7 @@ def make_coarse_steps(law, integrator, depth):
         a_u0, a_phi0 = present_accelerations(mem)
         used = 0
         if i >= retry_at and may_attempt(
-            par, i, n_steps, to_block, coarse, motion, a_u0, a_phi0, dep[i], v0, w0, d_margin, h
+            i, n_steps, to_block, coarse, motion, a_u0, a_phi0, dep[i], v0, w0, d_margin, h
         ):
             if not in_a_row:
                 mem_coarse = restart(cst_coarse, mem, dep[i], branches)
@@ -377,7 +375,7 @@ def make_higher_order_steps(law, integrator, depth, coarse_method):
         sector = 2.0 * math.pi / par[P_BLADES]
         after_events = opt[O_COARSE_AFTER_EVENTS] != 0
         consts = (setup(par, lp), opt[O_MAX_ITER], coarse, h, d_margin, sector, after_events)
-        return consts, (np.int64(0), np.int64(0), -math.inf)
+        return consts, (FIRST, FIRST, -math.inf)
 
     @part
     def take(par, lp, rows, phases, pos, vel, ang, spd, dep, wob, tob, surface, events, i, n_steps, to_block, consts, motion, coarse_state):  # fmt: skip  # noqa: E501
@@ -392,7 +390,6 @@ def make_higher_order_steps(law, integrator, depth, coarse_method):
             (n_events == 0 or after_events)
             and i >= retry_at
             and may_attempt(
-                par,
                 i,
                 n_steps,
                 to_block,
