@@ -207,7 +207,7 @@ def _row_parts(integral, value, step_averaged, step_mean):
         inv_scale = peak * (depth / turned)
         return inv_scale * torque, inv_scale * weight
 
-    @part
+    @leaf
     def factors_are_steady(lp, rows, turned, depth):
         """Whether a step of dt that turns ``turned`` rad from a depth of cut ``depth``
         takes every row's S mean whole, with a margin (``STEADY_MARGIN``): ``factors``
@@ -234,7 +234,7 @@ def _row_parts(integral, value, step_averaged, step_mean):
     )
 
 
-@part
+@leaf
 def start_phases(lp, rows, phases):
     """Every row's phase at t = 0: one half, where S equals its mean.
 

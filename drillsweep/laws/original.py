@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..numerics.contacts import in_contact
-from ..numerics.jit import part
+from ..numerics.jit import leaf, part
 from ..parameters import DrillString
 from .base import (
     BitRockLaw,
@@ -91,31 +91,31 @@ def holding_limits(lp, d, f_torque, f_weight):
     return lp[L_KTC] * d * f_torque + lp[L_TF], lp[L_TF], lp[L_KW] * d * f_weight, lp[L_WF]
 
 
-@part
+@leaf
 def cutting_per_depth(lp):
     """(W_c / d, T_c / d): the cutting forces are these times d and the law's factors."""
     return lp[L_KW], lp[L_KTC]
 
 
-@part
+@leaf
 def factors(lp, rows, phases, turned, depth):
     """Eq. 2 has no factor: (1, 1)."""
     return 1.0, 1.0
 
 
-@part
+@leaf
 def factors_are_steady(lp, rows, turned, depth):
     """Eq. 2's factors are constant: always."""
     return True
 
 
-@part
+@leaf
 def advance(lp, rows, phases, turned, depth):
     """Eq. 2 carries no phase."""
     return
 
 
-@part
+@leaf
 def start_phases(lp, rows, phases):
     """Eq. 2 carries no phase."""
     return

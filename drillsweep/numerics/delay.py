@@ -146,7 +146,7 @@ def delayed_position(
     return hermite(u0, uv0, u1, uv1, h, theta), j, theta, 0.0, 0.0, False
 
 
-@part
+@leaf
 def start(par, surface):
     """The lag index of uniform drilling, −t_n0/dt; no surface to track."""
     n = par[P_BLADES]
@@ -195,7 +195,7 @@ def depth(
     return n * (u1 - u_back), j, lag, -n * du_back, -par[P_DT] * dtheta, key
 
 
-@part
+@leaf
 def same_piece(par, phi1, key):
     """Whether the derivatives of a look-up that returned ``key`` move it to ``phi1``.
 

@@ -166,7 +166,7 @@ def depth(
     return n * (u1 - s), j_start, 0.0, -n * slope, 0.0, node
 
 
-@part
+@leaf
 def same_piece(par, phi1, key):
     """Whether ``phi1`` lies between the same pair of nodes (the surface is a line there)."""
     return np.floor(phi1 * par[P_NODES_PER_RAD]) == key
