@@ -69,9 +69,11 @@ $(BENCH_STAMP): $(STAMP)
 	$(PY) -m pip install --quiet --quiet -e '.[dev,bench]'
 	touch $(BENCH_STAMP)
 
+# BASELINE=DIR: a checkout of other code (git worktree add DIR REV) whose kernels the
+# compile section times in the same run
 bench: $(BENCH_STAMP) ## run the benchmarks (about 15 min), write results/bench.json and results/peer_work_precision.png
 	$(PY) benchmarks/kernel_floor.py results/bench.json --fresh
-	$(PY) benchmarks/compile_time.py results/bench.json
+	$(PY) benchmarks/compile_time.py results/bench.json $(if $(BASELINE),--baseline $(BASELINE) --rounds 3)
 	$(PY) benchmarks/peer_jitcdde.py results/bench.json
 	$(PY) benchmarks/coarse_steps.py results/bench.json
 	$(PY) benchmarks/sweep_scaling.py results/bench.json
