@@ -355,7 +355,11 @@ def test_settled_halves_are_told_from_a_growing_oscillation():
     # amplitude grows by a relative g per half-window: its extremes drift by A g from one
     # half to the next, against the allowed tol × range / (half-windows left) = tol 2A / k,
     # so with tol = 1 % it is settled for g <= 0.005 with k = 4 left, g <= 0.01 with k = 2
-    from drillsweep.numerics.statistics import record_block, settled
+    from drillsweep.numerics import statistics
+    from drillsweep.numerics.jit import from_python
+
+    record_block = from_python(statistics.record_block)
+    settled = from_python(statistics.settled)
 
     check, half, tol = 100, 10, 0.01
     t = np.arange(2 * half * check + 1) * 1e-3
@@ -440,7 +444,10 @@ def test_unknown_law_and_bad_points_are_errors():
 
 
 def test_surface_node_index_wraps_exactly_and_stays_in_the_array():
-    from drillsweep.numerics.surface import wrap as _wrap
+    from drillsweep.numerics import surface
+    from drillsweep.numerics.jit import from_python
+
+    _wrap = from_python(surface.wrap)
 
     rng = np.random.default_rng(3)
     for m in (7, 157, 1000):
@@ -455,7 +462,11 @@ def test_surface_node_index_wraps_exactly_and_stays_in_the_array():
 
 
 def test_a_node_index_found_from_a_near_node_is_the_wrapped_one():
-    from drillsweep.numerics.surface import NO_NODE, node_index, wrap
+    from drillsweep.numerics import surface
+    from drillsweep.numerics.jit import from_python
+    from drillsweep.numerics.surface import NO_NODE
+
+    node_index, wrap = from_python(surface.node_index), from_python(surface.wrap)
 
     rng = np.random.default_rng(4)
     for m in (7, 157, 1000):

@@ -65,10 +65,17 @@ def test_committed_table3_is_what_the_engine_computes(runs):
     committed = list(csv.DictReader((ROOT / RESULTS / "table3.csv").open()))
     fresh = table3(runs)
     assert [row["set"] for row in committed] == [row["set"] for row in fresh]
+    # the table's amplitudes at the stable points are what is left of the decayed kick,
+    # which a change of rounding in the kernel moves (by 2e-13 rad/s and 1e-17 m when the
+    # kernel's pieces came to be inlined by LLVM): each is compared to 1e-12 of itself or
+    # to 1e-10 of its natural scale (Ω0 ~ 20 rad/s, d0 ~ 1e-4 m), far below any change of
+    # the physics or the method
+    scales = (("_rad_s", 1e-9), ("_rad_min", 60e-9), ("_mm", 1e-11), ("_m", 1e-14))
     for old, new in zip(committed, fresh, strict=True):
         for key, value in new.items():
             if isinstance(value, float):
-                assert float(old[key]) == pytest.approx(value, rel=1e-12, abs=1e-300), key
+                floor = next((s for suffix, s in scales if key.endswith(suffix)), 0.0)
+                assert float(old[key]) == pytest.approx(value, rel=1e-12, abs=floor), key
             else:
                 assert old[key] == str(value), key
 

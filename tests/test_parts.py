@@ -360,7 +360,9 @@ def test_a_bit_stopped_inside_a_step_rests_by_the_balance_where_it_stopped():
     # differ across the holding limit W_f by 5 mN (as in a run of the improved model
     # whose bit rotated backward at U̇ = 0): judged at different positions, the contact
     # logic rested the bit on a reversal of zero length and its position became NaN
-    from drillsweep.numerics.contacts import resolve
+    from drillsweep.numerics import contacts
+
+    resolve = from_python(contacts.resolve)
 
     par = np.zeros(layout.N_PAR)
     par[layout.P_KA], par[layout.P_DT], par[layout.P_OMEGA0] = 7e5, 5e-4, 2.0

@@ -17,6 +17,7 @@ from pathlib import Path
 import pytest
 import xarray as xr
 
+from drillsweep.checks import UNDETERMINED
 from drillsweep.laws import make_law
 from drillsweep.outputs import LABEL_NAMES
 from drillsweep.solver import Simulator
@@ -36,6 +37,7 @@ def _cells():
 
 CELLS = _cells()
 MODELS = ("original", "improved")
+STATIONARY, FAILED = LABEL_NAMES.index("stationary"), LABEL_NAMES.index("failed")
 
 
 def test_reference_covers_the_outcomes_and_agrees_with_the_committed_maps():
@@ -66,13 +68,27 @@ def test_reference_covers_the_outcomes_and_agrees_with_the_committed_maps():
 @pytest.mark.parametrize("model", MODELS)
 def test_labels_of_the_reference_map_are_unchanged(model):
     """A regression test: the kernel of the day against the labels the reference run
-    gave (drawn again whenever the physics changed; the file's header says when)."""
+    gave (drawn again whenever the physics changed; the file's header says when), exactly
+    where the committed map's label check calls the cell determined; 42 of the original
+    model's cells, in the stick band, were drawn by the weaker test of the file's header
+    and are undetermined there, and keep only a motion of their kind (not stationary)."""
     simulator = Simulator(law=make_law(model))
-    changed = []
-    for m, omega0, nu, expected in CELLS:
-        if m != model:
-            continue
-        got = simulator.run(omega0, nu).label
-        if got != expected:
-            changed.append((omega0, nu, LABEL_NAMES[expected], LABEL_NAMES[got]))
+    changed, exact = [], 0
+    with xr.open_dataset(PAPER / f"fig5_{model}.nc") as ds:
+        for m, omega0, nu, expected in CELLS:
+            if m != model:
+                continue
+            got = simulator.run(omega0, nu).label
+            cell = ds.sel(omega0=omega0, nu=nu, method="nearest")
+            if int(cell.determined) != UNDETERMINED:
+                exact += 1
+                if got != expected:
+                    changed.append((omega0, nu, LABEL_NAMES[expected], LABEL_NAMES[got]))
+            elif got in (STATIONARY, FAILED):
+                # a cell the committed map's label check calls undetermined (the stick
+                # band's chaotic motions): which of its motions the window shows changes
+                # with rounding, so only that it is one of them is asked of it
+                changed.append((omega0, nu, LABEL_NAMES[expected], LABEL_NAMES[got]))
     assert changed == []
+    # the cells the committed maps call determined: compared exactly
+    assert exact == {"original": 43, "improved": 48}[model]
