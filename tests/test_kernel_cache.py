@@ -126,3 +126,38 @@ def test_a_piece_refuses_a_call_from_python_and_its_twin_takes_it():
     with pytest.raises(TypeError, match="from_python"):
         surface.wrap(7, 5)  # a piece has no Python wrapper: refused, not a crash
     assert from_python(surface.wrap)(7, 5) == 2
+
+
+_ONE_KERNEL = """
+import sys
+from drillsweep import simulate
+run = simulate(7.336, 0.6416, "original", depth_of_cut="delay", integrator=sys.argv[1],
+               duration=2.0, window=1.0)
+print(run.sizes["time"], float(run.rotation_speed[-1]))
+"""
+
+_BOTH_KERNELS = """
+from drillsweep import simulate
+for integrator in ("linear_acceleration", "rk4"):
+    run = simulate(7.336, 0.6416, "original", depth_of_cut="delay", integrator=integrator,
+                   duration=2.0, window=1.0)
+    print(run.sizes["time"], float(run.rotation_speed[-1]))
+"""
+
+
+def test_kernels_compiled_in_two_processes_load_together_into_a_third(tmp_path):
+    # each kernel's code holds its pieces under names of their own: two kernels compiled
+    # in two processes, then loaded from the cache by one, must each run their own code
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+
+    def python(*args):
+        # a kernel linked to another's pieces may run one step, or never end: a bound
+        done = subprocess.run([sys.executable, "-c", *args], env=env, capture_output=True,
+                              text=True, timeout=120)  # fmt: skip
+        assert done.returncode == 0, done.stderr
+        return done.stdout.split("\n")
+
+    alone = [python(_ONE_KERNEL, method)[0] for method in ("linear_acceleration", "rk4")]
+    together = python(_BOTH_KERNELS)[:2]
+    assert together == alone
+    assert all(line.startswith("2001 ") for line in together)  # every step of the run

@@ -29,6 +29,10 @@ from Python calls its twin (``from_python``): the same function with the same fl
 compiled on its own.
 """
 
+import hashlib
+import itertools
+import secrets
+
 import numpy as np
 from numba import njit
 from numba.core.registry import CPUDispatcher
@@ -56,6 +60,21 @@ class Piece(CPUDispatcher):
         )
 
 
+# A closure's symbol in the compiled code is named by its qualified name and a counter
+# numba starts afresh in every process, so two kernels compiled in two processes hold
+# different code under the same name, and a process that loads both from the cache links
+# the second to the first's (a run of one step, or one that never ends). Each closure
+# made here is named apart: by a token of this process and a count.
+_PROCESS_TOKEN = secrets.token_hex(6)
+_CLOSURES = itertools.count()
+
+
+def _named_apart(function):
+    if "<locals>" in function.__qualname__:
+        function.__qualname__ += f"_{_PROCESS_TOKEN}_{next(_CLOSURES)}"
+    return function
+
+
 def _piece(dispatcher):
     dispatcher.__class__ = Piece
     return dispatcher
@@ -65,7 +84,7 @@ def part(function=None):
     """Compile ``function`` as a piece of the step loop, inlined by LLVM."""
 
     def decorate(f):
-        return _piece(njit(forceinline=True, **PIECE)(f))
+        return _piece(njit(forceinline=True, **PIECE)(_named_apart(f)))
 
     return decorate if function is None else decorate(function)
 
@@ -83,7 +102,7 @@ def cold(function=None):
     """Compile ``function`` as a piece called (not inlined) from the step loop."""
 
     def decorate(f):
-        return _piece(njit(**PIECE)(f))
+        return _piece(njit(**PIECE)(_named_apart(f)))
 
     return decorate if function is None else decorate(function)
 
@@ -98,6 +117,9 @@ def from_python(piece):
     return _TWINS[piece]
 
 
-def kernel(function):
-    """Compile the kernel itself: the same flags, callable from Python."""
+def kernel(function, key: str):
+    """Compile the kernel itself: the same flags, callable from Python, its symbol named
+    by ``key`` (its cache key: the same name for the same code in every process)."""
+    digest = hashlib.sha256(key.encode()).hexdigest()[:16]
+    function.__qualname__ = f"{function.__qualname__}_{digest}"
     return njit(**FLAGS)(function)

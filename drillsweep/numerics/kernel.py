@@ -223,9 +223,7 @@ def kernel_for(
     coarse_parts = rk4.make_coarse(law_parts, depth_module) if higher_order else None
     py_func = _assemble(law_parts, step_parts, depth_module, coarse_steps, coarse_parts)
     variant = ("/coarse-rk4" if higher_order else "/coarse") if coarse_steps else ""
-    digest = cache.parts_digest(law_parts)
-    dispatcher = cache.attach(
-        kernel(py_func), f"{law_key}/{integrator}/{formulation}{variant}/{digest}"
-    )
+    cache_key = f"{law_key}/{integrator}/{formulation}{variant}/{cache.parts_digest(law_parts)}"
+    dispatcher = cache.attach(kernel(py_func, cache_key), cache_key)
     _KERNELS[key] = dispatcher
     return dispatcher
