@@ -46,6 +46,7 @@ lint: install ## check style with ruff
 	$(VENV)/bin/ruff format --check drillsweep tests benchmarks
 
 sweep: install ## default maps of both models, in the ω0–ν and the driller's plane, into results/sweep/ (untracked), and their figure
+	$(PY) -m drillsweep compile original improved
 	$(PY) -m drillsweep -m model=original,improved
 	$(PY) -m drillsweep -m model=original,improved grid=wob_rpm 'output.path=results/sweep/wob_rpm_$${model.name}.nc'
 	$(PY) -m drillsweep plot results/sweep/fig5_default results/sweep/map_original.nc results/sweep/map_improved.nc results/sweep/wob_rpm_original.nc results/sweep/wob_rpm_improved.nc

@@ -4,6 +4,7 @@ drillsweep [OVERRIDES ...]        a sweep configured by Hydra (cli/sweep.py)
 drillsweep summary MAP.nc         model, grid, counts per label, boundary, provenance
 drillsweep plot OUT MAP.nc ...    Fig. 5 from saved maps (one per model)
 drillsweep presets                the options of every config group
+drillsweep compile [MODEL ...]    the default kernels, compiled side by side (make sweep)
 drillsweep linear [...]           the linear-stability map (cli/linear.py)
 drillsweep convergence [...]      maps at dt, dt/2, ... compared per band (cli/convergence.py)
 drillsweep --version              drillsweep's version, and numba's
@@ -66,8 +67,34 @@ def _convergence(argv) -> None:
     convergence_main(argv)
 
 
+def _compile_one(model: str) -> tuple[str, bool]:
+    from ..laws import make_law
+    from ..solver import Simulator
+
+    return model, Simulator(law=make_law(model)).compile()
+
+
+def _compile(argv) -> None:
+    import argparse
+    import os
+    from concurrent.futures import ProcessPoolExecutor
+
+    parser = argparse.ArgumentParser(
+        prog="drillsweep compile",
+        description="compile (or load from numba's cache) the default kernel of each model, "
+        "one process per model, side by side",
+    )
+    parser.add_argument("models", nargs="*", default=["original", "improved"])
+    args = parser.parse_args(argv)
+    workers = max(1, min(len(args.models), os.cpu_count() or 1))
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        for model, compiled in pool.map(_compile_one, args.models):
+            print(f"{model}: kernel {'compiled' if compiled else 'loaded from the cache'}")
+
+
 COMMANDS = {
     "summary": _summary,
+    "compile": _compile,
     "plot": _plot,
     "presets": _presets,
     "linear": _linear,
