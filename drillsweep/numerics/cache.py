@@ -112,7 +112,7 @@ def parts_digest(law_parts) -> str:
     module is one of the digested ones or holds one of the law's functions.
     """
     digests = []
-    for value in law_parts._asdict().values() if hasattr(law_parts, "_asdict") else vars(law_parts).values():  # fmt: skip  # noqa: E501
+    for value in law_parts._asdict().values():
         module = sys.modules.get(getattr(getattr(value, "py_func", value), "__module__", ""))
         path = getattr(module, "__file__", None)
         if path and Path(path).resolve() not in _DIGESTED:
