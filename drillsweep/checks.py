@@ -215,3 +215,63 @@ def flag_attributes(
             f"labelled by adaptive refinement (check.labels = {mode}; drillsweep/checks.py)"
         ),
     }
+
+
+# why an irregular cell is undetermined (the map's ``undetermined_reason``)
+REASONS = (
+    "none",
+    "window_rule",  # not irregular: the window check above decides the cell
+    "label_undecided",  # an interval at dt holds the event threshold
+    "label_changes_at_half_step",
+    "statistics_move_at_half_step",  # a fraction's intervals at dt and dt/2 do not overlap
+    "not_converged_at_cap",
+    "long_run_failed",
+)
+REASON_CODES = {name: k for k, name in enumerate(REASONS)}
+COMPARED = ("stick_fraction", "rest_fraction", "off_bottom_fraction", "rotation_speed_mean")
+
+
+def statistical_determination(values: dict, threshold: float, require_convergence: bool = True):
+    """(determined codes, reason codes) (P,) int8 of irregular cells from their long runs.
+
+    ``values`` maps the stage's field names (``irregular.STAGE_FIELDS``) to arrays (P,).
+    An irregular cell is DETERMINED where its label from the intervals is decided at dt,
+    the same at dt/2, the intervals of its stick, rest and off-bottom fractions and mean
+    rotation speed at dt and dt/2 overlap (|m − m'| <= h + h'), and both long runs
+    converged (with ``require_convergence``); else UNDETERMINED, with the first reason
+    that applies (``REASONS``).
+    """
+
+    def pair(name, suffix=""):
+        return values[f"{name}{suffix}"], values[f"{name}_interval{suffix}"]
+
+    from .labels import statistical_labels
+
+    shape = np.shape(values["motion"])
+    labels, decided = statistical_labels(
+        pair("stick_fraction"), pair("off_bottom_fraction"), threshold
+    )
+    labels_half, _ = statistical_labels(
+        pair("stick_fraction", "_half_step"), pair("off_bottom_fraction", "_half_step"), threshold
+    )
+    overlap = np.ones(shape, bool)
+    with np.errstate(invalid="ignore"):
+        for name in COMPARED:
+            (m, h), (m2, h2) = pair(name), pair(name, "_half_step")
+            overlap &= np.abs(m - m2) <= h + h2
+        converged = (values["converged"] == 1.0) & (values["converged_half_step"] == 1.0)
+    failed = (np.nan_to_num(values["status"]) != 0) | (
+        np.nan_to_num(values["status_half_step"]) != 0
+    )
+    reasons = np.full(shape, REASON_CODES["none"], np.int8)
+    checks = (
+        ("not_converged_at_cap", ~converged if require_convergence else np.zeros(shape, bool)),
+        ("statistics_move_at_half_step", ~overlap),
+        ("label_changes_at_half_step", labels != labels_half),
+        ("label_undecided", ~decided),
+        ("long_run_failed", failed),
+    )
+    for name, where in checks:  # the last that applies is the first in REASONS' sense
+        reasons[where] = REASON_CODES[name]
+    codes = np.where(reasons == REASON_CODES["none"], DETERMINED, UNDETERMINED).astype(np.int8)
+    return codes, reasons, labels

@@ -26,6 +26,7 @@ from hydra.errors import ConfigCompositionException
 from omegaconf import DictConfig, OmegaConf
 
 from .checks import AMPLITUDE_TOLERANCE, CHECK_MODE, FRACTION_TOLERANCE, KICK_PERTURBATION
+from .irregular import StatisticsOptions
 from .laws import LAWS
 from .parameters import DrillString
 from .solver import SolverOptions
@@ -48,6 +49,8 @@ def _mirror(name: str, frozen_class, extra=()):
 
 DrillStringConfig = _mirror("DrillStringConfig", DrillString)
 SolverConfig = _mirror("SolverConfig", SolverOptions)
+# the stick band's stage (drillsweep/irregular.py), run with the label check
+StatisticsConfig = _mirror("StatisticsConfig", StatisticsOptions)
 
 
 def law_schema(law_class):
@@ -145,6 +148,7 @@ class Config:
     parallel: ParallelConfig = MISSING
     output: OutputConfig = field(default_factory=OutputConfig)
     check: CheckConfig = field(default_factory=CheckConfig)
+    statistics: StatisticsConfig = field(default_factory=StatisticsConfig)  # type: ignore[valid-type]
     # parameter axes: {section: {key: [values]}}, e.g. axes.model.crushing_angle=[120,135]
     axes: dict[str, Any] = field(default_factory=dict)
 
@@ -235,7 +239,12 @@ def check_choices(choices) -> None:
 
 
 # the sections whose keys are a schema's fields (``model``'s are the chosen law's)
-SECTIONS = {**GROUPS, "output": OutputConfig, "check": CheckConfig}
+SECTIONS = {
+    **GROUPS,
+    "output": OutputConfig,
+    "check": CheckConfig,
+    "statistics": StatisticsConfig,
+}
 
 
 def _schema_fields(cfg, section: str) -> set[str] | None:

@@ -111,3 +111,26 @@ def cf_attributes() -> dict:
         "comment": "integer codes, named by flag_meanings; ds.drill.plot() draws them as "
         "categories (after import drillsweep)",
     }
+
+
+def statistical_labels(stick, off_bottom, threshold: float):
+    """Labels (int8) of irregular cells from their long-run intervals, and which are decided.
+
+    ``stick`` and ``off_bottom`` are (mean, half-width) pairs of arrays (P,) of the
+    stick and off-bottom fractions. A cell sticks (bounces) where its interval lies above
+    ``threshold`` (``statistics.event_threshold``), does not where it lies below; where an
+    interval holds the threshold the label is undecided, and the cell keeps the label of
+    its first run's window (``decided`` False: the map flags it undetermined).
+    """
+    labels = np.full(np.shape(stick[0]), OSCILLATING, np.int8)
+    decided = np.ones(labels.shape, bool)
+    events = []
+    for mean, half in (stick, off_bottom):
+        with np.errstate(invalid="ignore"):
+            above, below = mean - half > threshold, mean + half < threshold
+        decided &= above | below
+        events.append(above)
+    labels[events[1]] = BIT_BOUNCE
+    labels[events[0]] = STICK_SLIP
+    labels[events[0] & events[1]] = STICK_SLIP_AND_BIT_BOUNCE
+    return labels, decided

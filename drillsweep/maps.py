@@ -67,6 +67,7 @@ def build_map(
     determined: np.ndarray | None = None,
     labels: np.ndarray | None = None,
     simulated: np.ndarray | None = None,
+    stage=None,
 ) -> xr.Dataset:
     """Assemble the Dataset of a finished sweep from its merged tile arrays.
 
@@ -75,15 +76,21 @@ def build_map(
     without it the map has no ``determined`` variable (a sweep with ``check.labels = off``).
     ``labels`` and ``simulated`` (P,) come from adaptive refinement (``refine.py``): every
     cell's label, and which cells were simulated; the others' metrics are NaN, and the
-    map's ``inferred`` variable marks them.
+    map's ``inferred`` variable marks them. ``stage``: the stick band's stage
+    (``sweep.StageResult``), whose statistical labels replace the window labels of the
+    irregular cells they decide, and whose fields are map variables (``_stage_variables``).
     """
     metrics = merged["metrics"]
     if labels is None:
         labels = label_points(spec, merged)
     else:
         metrics = np.where(simulated[:, None], metrics, np.nan)
+    if stage is not None:
+        labels = stage.relabel(labels)
     data = _flag_variables(spec, merged, labels, determined, simulated)
     data.update(_metric_variables(spec, metrics))
+    if stage is not None:
+        data.update(_stage_variables(spec, stage, metrics))
     coords = {axis.name: axis.coordinate() for axis in (*spec.axes, *spec.plane)}
     coords.update(_plane_coordinates(spec))
     return xr.Dataset(data, coords=coords, attrs=_provenance(spec, merged))
@@ -169,6 +176,138 @@ def _metric_variables(spec, m: np.ndarray) -> dict:
                 "between computed values of one sign; read its sign, not its value "
                 "(maps._refined_growth_rates)"
             )
+    return data
+
+
+def _stage_variables(spec, stage, metrics: np.ndarray) -> dict:
+    """The stick band's variables: each cell's motion and finite-time Lyapunov exponent,
+    the long-run statistics of its irregular cells with their 95 % intervals (at dt, and
+    at dt/2 as ``*_half_step``), the shares of batches with each event, why a cell is
+    undetermined, and its replicas' stationary share (``irregular.py``)."""
+    from .checks import REASONS
+    from .irregular import MOTION_NAMES, PERIODIC, SETTLED, STAGE_INDEX
+
+    shape, dims = spec.shape, spec.dims
+    options = spec.statistics
+
+    def field(name):
+        return stage.values[:, STAGE_INDEX[name]].reshape(shape)
+
+    motion = np.nan_to_num(stage.values[:, STAGE_INDEX["motion"]]).astype(np.int8)
+    window_labels = label_points(spec, {"statuses": np.zeros(len(motion)), "metrics": metrics})
+    motion[(motion == 0) & (window_labels == LABEL_CODES["stationary"])] = SETTLED
+    motion[(motion == 0) & (metrics[:, METRIC_INDEX["early_stop"]] == 2.0)] = PERIODIC
+    data = {
+        "motion": (
+            dims,
+            motion.reshape(shape),
+            {
+                "long_name": "kind of motion of the cell",
+                "flag_values": np.arange(len(MOTION_NAMES), dtype=np.int8),
+                "flag_meanings": " ".join(MOTION_NAMES),
+                "comment": "settled: the first run died out; periodic: it settled into a "
+                "motion, or its twin's finite-time Lyapunov exponent is at most "
+                f"{options.irregular_exponent:g} 1/s; irregular: above (drillsweep/irregular.py)",
+            },
+        ),
+        "lyapunov_exponent": (
+            dims,
+            field("lyapunov_exponent"),
+            {
+                "units": "1/s",
+                "long_name": "largest finite-time Lyapunov exponent",
+                "comment": f"twins {options.twin_perturbation:g} apart in the kick over "
+                f"{options.horizon:g} s, or until 1e-3 apart (drillsweep/lyapunov.py)",
+            },
+        ),
+        "undetermined_reason": (
+            dims,
+            stage.reasons.reshape(shape),
+            {
+                "long_name": "why an irregular cell's statistics leave it undetermined",
+                "flag_values": np.arange(len(REASONS), dtype=np.int8),
+                "flag_meanings": " ".join(REASONS),
+            },
+        ),
+    }
+    data.update(_long_run_variables(spec, field))
+    return data
+
+
+def _long_run_variables(spec, field) -> dict:
+    """The long runs' statistics and the replicas' shares (``_stage_variables``);
+    ``field(name)`` is a stage field over the grid."""
+    from .batch_means import QUANTITIES, SHARES
+
+    dims, options = spec.dims, spec.statistics
+    batch = spec.physics.solver.statistics_batch
+    data = {}
+    for suffix, words in (("", ""), ("_half_step", ", at dt/2")):
+        for name, unit, long_name in QUANTITIES:
+            data[f"long_run_{name}{suffix}"] = (
+                dims,
+                field(f"{name}{suffix}"),
+                {"units": unit, "long_name": f"long-run {long_name}{words}"},
+            )
+            data[f"long_run_{name}_interval{suffix}"] = (
+                dims,
+                field(f"{name}_interval{suffix}"),
+                {
+                    "units": unit,
+                    "long_name": f"half-width of the 95 % batch-means interval of the "
+                    f"long-run {long_name}{words}",
+                },
+            )
+        data[f"long_run_converged{suffix}"] = (
+            dims,
+            field(f"converged{suffix}"),
+            {
+                "units": "1",
+                "long_name": f"1 where the long run's intervals{words} reached the tolerances "
+                "before the cap (solver.statistics_*), 0 where not",
+            },
+        )
+        data[f"long_run_time{suffix}"] = (
+            dims,
+            field(f"time{suffix}"),
+            {"units": "s", "long_name": f"simulated time of the long run{words}"},
+        )
+    for name, event in zip(SHARES, ("a stick", "a bounce"), strict=True):
+        data[name] = (
+            dims,
+            field(name),
+            {
+                "units": "1",
+                "long_name": f"share of {batch:g} s batches of the long run with {event}",
+            },
+        )
+    data["stationary_share"] = (
+        dims,
+        field("stationary_share"),
+        {
+            "units": "1",
+            "long_name": "share of the replicas that end in stationary drilling",
+            "comment": f"the first run and {options.replicas} replicas with the kick "
+            f"spread over +-{options.replica_spread:g} relatively (basin stability)",
+        },
+    )
+    data["stationary_share_error"] = (
+        dims,
+        field("stationary_share_error"),
+        {"units": "1", "long_name": "standard error of stationary_share"},
+    )
+    share = field("stationary_share")
+    with np.errstate(invalid="ignore"):
+        coexisting = (share > 0.0) & (share < 1.0)
+    data["coexistence"] = (
+        dims,
+        coexisting.astype(np.int8),
+        {
+            "long_name": "whether replicas of the cell end in stationary drilling and in motion",
+            "flag_values": np.array([0, 1], np.int8),
+            "flag_meanings": "one_state coexisting_states",
+        },
+    )
     return data
 
 

@@ -64,7 +64,8 @@ METRICS = (
         "early_stop",
         "1",
         "0: the run went to its end; 1: it stopped early, the perturbation died out; "
-        "2: it stopped early, the motion settled",
+        "2: it stopped early, the motion settled; 3: it stopped early, the intervals of its "
+        "statistics were narrow enough (solver.statistics_stop)",
     ),
     Metric("backward_fraction", "1", "time fraction turning backward"),
     Metric("max_delay", "s", "longest delay t_n met in the run (delay formulation)"),

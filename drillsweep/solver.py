@@ -22,6 +22,7 @@ from .numerics import kernel as numerics_kernel
 from .numerics.cache import compile_kernel
 from .numerics.contacts import REST_TORQUES
 from .numerics.kernel import kernel_for
+from .numerics.statistics import MIN_BATCHES
 from .outputs import (
     LABEL_NAMES,
     METRIC_NAMES,
@@ -69,6 +70,19 @@ class SolverOptions:
     settle_tolerance: float = 0.01
     settle_fraction_tolerance: float = 0.03
     settle_checks: int = 3
+    # stop a long run once its statistics are known well enough (numerics/statistics.py,
+    # the runs of drillsweep/irregular.py): after statistics_transient, in batches of
+    # statistics_batch [s], once the 95 % batch-means intervals of the stick, rest and
+    # loss-of-contact fractions are within statistics_fraction_tolerance and those of the
+    # mean rotation speed and depth of cut within statistics_relative_tolerance of their
+    # value, with statistics_min_batches batches at least; needs early_stop (the check
+    # intervals are its record)
+    statistics_stop: bool = False
+    statistics_batch: float = 20.0
+    statistics_transient: float = 20.0
+    statistics_min_batches: int = 10
+    statistics_fraction_tolerance: float = 0.05
+    statistics_relative_tolerance: float = 0.10
     # steps of dt that one step spans where the motion is smooth (numerics/kernel.py): in
     # contact, neither stuck nor at rest, clear of every switch; 1: every step is dt.
     # Fewer at a point whose delay t_n0 they would resolve by less than
@@ -145,7 +159,23 @@ class SolverOptions:
             "solver.iteration_tolerance", self.iteration_tolerance, lower=0.0, lower_open=True
         )
         check_integer("solver.max_iterations", self.max_iterations, lower=1, upper=1000)
-        for name in ("early_stop", "settle_stop", "coarse_after_events"):
+        check_real(
+            "solver.statistics_batch", self.statistics_batch, lower=self.check_interval, unit="s"
+        )
+        check_real("solver.statistics_transient", self.statistics_transient, lower=0.0, unit="s")
+        check_integer(
+            "solver.statistics_min_batches",
+            self.statistics_min_batches,
+            lower=MIN_BATCHES,
+            upper=100_000,
+        )
+        for name in ("statistics_fraction_tolerance", "statistics_relative_tolerance"):
+            check_real(f"solver.{name}", getattr(self, name), lower=0.0, upper=1.0, lower_open=True)
+        if self.statistics_stop and not self.early_stop:
+            raise ParameterError(
+                "solver.statistics_stop", True, "false unless solver.early_stop is true"
+            )
+        for name in ("early_stop", "settle_stop", "coarse_after_events", "statistics_stop"):
             if not isinstance(getattr(self, name), bool):
                 raise ParameterError(f"solver.{name}", getattr(self, name), "true or false")
         if self.early_stop and self.settle_stop:
@@ -370,7 +400,18 @@ class Simulator:
         opt[layout.O_SETTLE_HALF] = max(1, -(-int(opt[layout.O_WINDOW]) // (2 * opts.check_steps)))
         opt[layout.O_SETTLE_CHECKS] = opts.settle_checks
         opt[layout.O_COARSE_AFTER_EVENTS] = int(opts.coarse_after_events)
+        opt[layout.O_STATS] = int(opts.statistics_stop)
+        opt[layout.O_STATS_BATCH] = self.batch_blocks
+        opt[layout.O_STATS_SKIP] = int(round(opts.statistics_transient / opts.check_interval))
+        opt[layout.O_STATS_MIN] = opts.statistics_min_batches
+        par[layout.P_STATS_FRACTION_TOL] = opts.statistics_fraction_tolerance
+        par[layout.P_STATS_RELATIVE_TOL] = opts.statistics_relative_tolerance
         return par, opt
+
+    @property
+    def batch_blocks(self) -> int:
+        """Check intervals per batch of the statistics (at least one)."""
+        return max(1, int(round(self.options.statistics_batch / self.options.check_interval)))
 
     def _pack(self, omega0: float, nu: float):
         """The kernel's parameters at (ω0, ν): the templates with the point's stationary
@@ -480,6 +521,21 @@ class Simulator:
             metrics[[layout.M_STEPS, layout.M_TIME, layout.M_D0]] = kept
         self._last = (omega0, nu, steady, int(metrics[layout.M_STEPS]))
         return int(status), metrics
+
+    def histories(self) -> dict:
+        """Views of the last run's stored histories up to its end (rotation_speed [rad/s],
+        axial_velocity [m/s], depth_of_cut [m], bit_position [m], flags int8, layout.F_*),
+        valid until the next run: for statistics taken in place (``irregular.py``)."""
+        if self._last is None:
+            raise RuntimeError("no run yet: call run() first")
+        n = self._last[3] + 1
+        return {
+            "rotation_speed": self._spd[:n],
+            "axial_velocity": self._vel[:n],
+            "depth_of_cut": self._dep[:n],
+            "bit_position": self._pos[:n],
+            "flags": self._flags[:n],
+        }
 
     def trajectory(self, every: int = 1) -> xr.Dataset:
         """Time series of the last run, every ``every``-th step, as a Dataset with units."""

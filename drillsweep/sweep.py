@@ -39,15 +39,27 @@ from ._version import __version__
 from .axes import Axis, combinations, parameter_axes, plane_axes, plane_points
 from .checks import (
     CHECK_MODES,
+    CHECKED_BAND,
     DETERMINED,
     INFERRED,
     PRESUMED,
+    REASON_CODES,
     UNDETERMINED,
     candidates,
     determination,
+    statistical_determination,
 )
 from .config import check_settings, drillstring_from_config, section
 from .executors import WorkersDied, run_unordered
+from .irregular import (
+    IRREGULAR,
+    N_STAGE,
+    STAGE_FIELDS,
+    StatisticsOptions,
+    run_cells,
+    settled_by_first_run,
+)
+from .labels import FAILED, STATIONARY
 from .laws import BitRockLaw, make_law
 from .numerics.cache import PACKAGE_DIGEST
 from .numerics.layout import M_STEPS
@@ -140,7 +152,12 @@ class SweepSpec:
     fraction_tolerance: float
     # (solver option, factor) applied to every slice after its axes' values: the label
     # check's reruns (dt/2, a perturbed kick), whatever the axes set
+    # the stick band's stage (irregular.py)
+    statistics: StatisticsOptions
     solver_factors: tuple = ()
+    # where a spec runs the stage: what its tiles depend on beyond the physics (a digest
+    # of the cells it examines and their first labels); "" for a sweep's own runs
+    stage: str = ""
 
     @property
     def dims(self) -> tuple[str, ...]:
@@ -218,6 +235,10 @@ class SweepSpec:
 
     @functools.cached_property
     def fingerprint(self) -> str:
+        if self.stage:
+            plain = dataclasses.replace(self, stage="").fingerprint
+            text = json.dumps([plain, self.stage, dataclasses.asdict(self.statistics)])
+            return hashlib.sha256(text.encode()).hexdigest()
         if not self.axes and self.in_omega0_nu:  # as before axes existed: tiles resume
             return self.slices[0].fingerprint(self.omega0, self.nu)
         payload = {
@@ -373,6 +394,7 @@ def sweep_spec(cfg: DictConfig) -> SweepSpec:
         amplitude_tolerance=amplitude_tolerance,
         fraction_tolerance=fraction_tolerance,
         refine=refine,
+        statistics=StatisticsOptions(**section(cfg, "statistics")),
     )
     _check_slices(spec, n_jobs if parallel["backend"] == "loky" else 1)
     _warn_of_ignored_settings(spec.slices)
@@ -483,6 +505,16 @@ def run_tile(physics: Physics, omega0: np.ndarray, nu: np.ndarray, indices: np.n
     simulator = Simulator(physics.drillstring, physics.law, physics.solver)
     statuses, metrics = simulator.run_many(omega0, nu)
     return indices, statuses, metrics, simulator.kernel_seconds, compute_host()
+
+
+def stage_tile(physics: Physics, omega0, nu, indices, *, options, first_labels, examine):
+    """The stick band's stage (``irregular.run_cells``) on one tile, in ``run_tile``'s
+    format: (indices, statuses, the stage's fields (P, N_STAGE), seconds, host);
+    ``first_labels`` and ``examine`` are the grid's (flat)."""
+    statuses, values, seconds = run_cells(
+        physics, options, omega0, nu, first_labels[indices], examine[indices]
+    )
+    return indices, statuses, values, seconds, compute_host()
 
 
 def _announce(message: str) -> None:
@@ -673,6 +705,7 @@ def execute(
     task: Callable = run_tile,
     only: np.ndarray | None = None,
     saved: dict | None = None,
+    n_values: int = N_METRICS,
 ) -> tuple[dict, SweepSummary]:
     """Compute every point of the grid that no saved tile holds; return all results.
 
@@ -682,13 +715,14 @@ def execute(
     round). ``on_tile(n_done)`` is called in the parent after each tile is saved, and
     ``task`` replaces ``run_tile`` (both for tests that inject faults). Each tile is saved
     as it finishes; a worker that dies mid-tile loses only that tile, which runs again,
-    up to ``MAX_ATTEMPTS`` times (``executors.py``).
+    up to ``MAX_ATTEMPTS`` times (``executors.py``). ``n_values``: the values a task
+    returns per point, the kernel's metrics but for the stick band's stage (irregular.py).
     """
 
     start = time.perf_counter()
     _prepare_run_dir(spec)
     if saved is None:
-        saved = load_tiles(spec.run_dir, spec.fingerprint, spec.n_points, N_METRICS)
+        saved = load_tiles(spec.run_dir, spec.fingerprint, spec.n_points, n_values)
     wanted = np.ones(spec.n_points, bool)
     if only is not None:
         wanted[:] = False
@@ -705,14 +739,15 @@ def execute(
     from .maps import label_points
 
     computed = todo[saved["done"][todo]]
+    runs = n_values == N_METRICS  # a sweep's runs, not the stage's values
     summary = SweepSummary(
         computed_points=int(wanted.sum() - initially_done),
         reused_points=initially_done,
         computed_tiles=computed_tiles,
         wall_seconds=time.perf_counter() - start,
         kernel_seconds=kernel_seconds,
-        label_counts=label_counts(label_points(spec, saved)),
-        computed_steps=int(np.nansum(saved["metrics"][computed, M_STEPS])),
+        label_counts=label_counts(label_points(spec, saved)) if runs else {},
+        computed_steps=int(np.nansum(saved["metrics"][computed, M_STEPS])) if runs else 0,
         workers=spec.n_jobs if spec.backend == "loky" else None,
     )
     return saved, summary
@@ -851,12 +886,12 @@ def run(cfg: DictConfig, *, on_tile: Callable[[int], None] | None = None, spec=N
     spec = spec or sweep_spec(cfg)
     if spec.refine:
         merged, summary, labels, simulated = execute_refined(spec, on_tile=on_tile)
-        determined, reruns = check_labels(spec, merged, labels, simulated)
-        stability_map = build_map(spec, merged, determined, labels, simulated)
+        determined, reruns, stage = check_labels(spec, merged, labels, simulated)
+        stability_map = build_map(spec, merged, determined, labels, simulated, stage)
     else:
         merged, summary = execute(spec, on_tile=on_tile)
-        determined, reruns = check_labels(spec, merged)
-        stability_map = build_map(spec, merged, determined)
+        determined, reruns, stage = check_labels(spec, merged)
+        stability_map = build_map(spec, merged, determined, stage=stage)
     summary = dataclasses.replace(summary, reruns=reruns)
     try:
         write_dataset(stability_map, spec.output_path)
@@ -939,7 +974,7 @@ def check_labels(spec: SweepSpec, merged: dict, labels=None, simulated=None):
     cell gets the code ``INFERRED``.
     """
     if spec.check == "off":
-        return None, ()
+        return None, (), None
     from .maps import label_points
 
     if labels is None:
@@ -965,6 +1000,9 @@ def check_labels(spec: SweepSpec, merged: dict, labels=None, simulated=None):
         checked = np.concatenate(picked)
     if simulated is not None:
         checked = checked[simulated[checked]]
+    stage = stick_band_stage(spec, merged, labels, simulated)
+    if stage is not None:  # the irregular cells are decided by their statistics
+        checked = checked[~stage.irregular[checked]]
     half_step, kicked = check_specs(spec)
     # a cell is determined only if every rerun keeps its motion, so a cell that one
     # rerun finds undetermined needs no other: the kicked rerun (steps of dt) goes first,
@@ -991,6 +1029,9 @@ def check_labels(spec: SweepSpec, merged: dict, labels=None, simulated=None):
         )
         codes[remaining] = found[remaining]
         remaining = remaining[found[remaining] == DETERMINED]
+    if stage is not None:
+        codes[stage.irregular] = stage.determined[stage.irregular]
+        reruns.append(("stick band", stage.summary))
     if simulated is not None:
         codes[~simulated] = INFERRED
     if spec.progress:
@@ -1000,7 +1041,59 @@ def check_labels(spec: SweepSpec, merged: dict, labels=None, simulated=None):
             f"{int((codes == UNDETERMINED).sum())} undetermined",
             file=sys.stderr,
         )
-    return codes, tuple(reruns)
+    return codes, tuple(reruns), stage
+
+
+@dataclass
+class StageResult:
+    """The stick band's stage over the grid (irregular.py): its fields (P, N_STAGE), NaN
+    where it did not run, the irregular cells, their labels from the statistics, their
+    ``determined`` codes and reasons (``checks.statistical_determination``)."""
+
+    values: np.ndarray
+    irregular: np.ndarray
+    labels: np.ndarray
+    determined: np.ndarray
+    reasons: np.ndarray
+    summary: SweepSummary
+
+    def relabel(self, labels: np.ndarray) -> np.ndarray:
+        """The grid's labels with those of the irregular cells whose label the statistics
+        decide (``labels.statistical_labels``)."""
+        out = np.array(labels, copy=True)
+        decided = self.irregular & (self.reasons != REASON_CODES["label_undecided"])
+        decided &= self.reasons != REASON_CODES["long_run_failed"]
+        out[decided] = self.labels[decided]
+        return out
+
+
+def stick_band_stage(spec: SweepSpec, merged: dict, labels, simulated=None):
+    """Run the stick band's stage (``irregular.py``) where ``statistics.enabled``: the
+    cells whose first run neither died out nor settled are examined, and every cell of
+    the checked band runs the replicas. Returns a ``StageResult``, or None."""
+    options = spec.statistics
+    if spec.check == "off" or not options.enabled:
+        return None
+    omega0, _ = spec.flat_points()
+    metrics = merged["metrics"]
+    moving = ~np.isin(labels, (STATIONARY, FAILED)) & ~settled_by_first_run(metrics)
+    wanted = moving | ((omega0 < CHECKED_BAND) & (options.replicas > 0))
+    if simulated is not None:
+        moving, wanted = moving & simulated, wanted & simulated
+    digest = hashlib.sha256(np.packbits(moving).tobytes() + labels.tobytes()).hexdigest()
+    stage_spec = dataclasses.replace(spec, run_root=spec.run_root / "stick-band", stage=digest)
+    task = functools.partial(
+        stage_tile, options=options, first_labels=np.asarray(labels), examine=moving
+    )
+    saved, summary = execute(stage_spec, only=np.flatnonzero(wanted), task=task, n_values=N_STAGE)
+    values = np.where(saved["done"][:, None], saved["metrics"], np.nan)
+    fields = {name: values[:, k] for k, name in enumerate(STAGE_FIELDS)}
+    irregular = fields["motion"] == IRREGULAR
+    determined, reasons, stat_labels = statistical_determination(
+        fields, options.event_threshold, options.require_convergence
+    )
+    reasons = np.where(irregular, reasons, REASON_CODES["window_rule"]).astype(np.int8)
+    return StageResult(values, irregular, stat_labels, determined, reasons, summary)
 
 
 def sweep_map(*overrides: str, progress: bool = False):

@@ -60,6 +60,24 @@ _SOLVER = {
     "surface_nodes_per_step": ("1", "bottom-hole surface nodes per step's turn"),
     "iteration_tolerance": ("1", "relative velocity tolerance of the implicit step"),
     "max_iterations": ("1", "iterations of the implicit step at most"),
+    "statistics_stop": ("", "stop a long run once its statistics' intervals are narrow"),
+    "statistics_batch": ("s", "length of a batch of the long-run statistics"),
+    "statistics_transient": ("s", "start of a long run left out of its statistics"),
+    "statistics_min_batches": ("1", "batches a long run's statistics stop needs at least"),
+    "statistics_fraction_tolerance": ("1", "half-width a time fraction's interval must reach"),
+    "statistics_relative_tolerance": ("1", "relative half-width a mean's interval must reach"),
+}
+
+_STATISTICS = {
+    "enabled": ("", "run the stick band's stage with the label check"),
+    "cap": ("s", "longest long run of an irregular cell"),
+    "require_convergence": ("", "an irregular cell stopped at the cap is undetermined"),
+    "horizon": ("s", "length of the twin run of the Lyapunov exponent"),
+    "twin_perturbation": ("1", "relative change of the kick of the twin run"),
+    "irregular_exponent": ("1/s", "Lyapunov exponent above which a motion is irregular"),
+    "event_threshold": ("1", "stick or off-bottom fraction above which the event counts"),
+    "replicas": ("1", "replicas of the first run per stick-band cell"),
+    "replica_spread": ("1", "relative spread of the replicas' kicks"),
 }
 
 _GRID = {
@@ -111,6 +129,7 @@ UNITS: dict[str, tuple[str, str]] = {
             ("grid", _GRID),
             ("parallel", _PARALLEL),
             ("check", _CHECK),
+            ("statistics", _STATISTICS),
             ("output", _OUTPUT),
         )
         for name, entry in table.items()

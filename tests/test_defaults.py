@@ -31,6 +31,7 @@ from drillsweep.config import (
     law_schema,
     section,
 )
+from drillsweep.irregular import StatisticsOptions
 from drillsweep.laws import LAWS
 from drillsweep.parameters import DrillString, stationary_delay
 from drillsweep.solver import SolverOptions
@@ -101,7 +102,8 @@ def test_a_sweep_takes_every_setting_from_the_configuration(tmp_path):
     assert spec.physics.solver == SolverOptions()
     # the spec restates no default: every field but the reruns' factors is given
     defaults = [f.name for f in fields(sweep.SweepSpec) if f.default is not MISSING]
-    assert defaults == ["solver_factors"]
+    assert defaults == ["solver_factors", "stage"]
+    assert spec.statistics == StatisticsOptions()
 
 
 def test_the_label_rules_take_the_solvers_tolerances():

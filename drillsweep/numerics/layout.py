@@ -15,14 +15,19 @@ P_NODE_SPACING, P_EARLY_TOL, P_ITER_TOL, P_AXIAL_KICK = 13, 14, 15, 16
 P_INV_MASS, P_INV_INERTIA, P_NODES_PER_RAD = 17, 18, 19  # 1/M, 1/I, 1/node spacing
 P_REST_PROPORTIONAL = 20  # 1: friction torque at axial rest α T_f; 0: the full T_f
 P_SETTLE_TOL, P_SETTLE_FRACTION_TOL = 21, 22  # tolerances of the settled-motion stop
-N_PAR = 23
+# the statistics stop's interval half-widths: of a time fraction, and of a mean relative
+P_STATS_FRACTION_TOL, P_STATS_RELATIVE_TOL = 23, 24
+N_PAR = 25
 
 # ---- integer options -------------------------------------------------------------------
 O_STEPS, O_WINDOW, O_EARLY, O_MAX_ITER, O_CHECK = range(5)
 O_SETTLE, O_SETTLE_HALF, O_SETTLE_CHECKS = 5, 6, 7  # on/off, blocks per half, checks in a row
 O_COARSE = 8  # steps of dt one coarse step spans in smooth phases (1: none)
 O_COARSE_AFTER_EVENTS = 9  # 1: higher-order coarse steps after the first contact event too
-N_OPT = 10
+# the statistics stop (statistics.intervals_within): on/off, blocks per batch, blocks of
+# the transient left out, batches it needs at least
+O_STATS, O_STATS_BATCH, O_STATS_SKIP, O_STATS_MIN = 10, 11, 12, 13
+N_OPT = 14
 
 # ---- status codes (names and meanings in outputs.STATUSES) --------------------------------
 OK, NONFINITE, OUT_OF_RANGE, DELAY_NOT_FOUND = range(4)

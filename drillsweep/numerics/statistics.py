@@ -60,12 +60,18 @@ from .layout import (
     O_SETTLE,
     O_SETTLE_CHECKS,
     O_SETTLE_HALF,
+    O_STATS,
+    O_STATS_BATCH,
+    O_STATS_MIN,
+    O_STATS_SKIP,
     OK,
     P_DT,
     P_EARLY_TOL,
     P_OMEGA0,
     P_SETTLE_FRACTION_TOL,
     P_SETTLE_TOL,
+    P_STATS_FRACTION_TOL,
+    P_STATS_RELATIVE_TOL,
     P_V0,
 )
 
@@ -275,12 +281,73 @@ def settled(blocks, end, half, extrapolation, tol, fraction_tol):
     return True
 
 
+# ---- the statistics stop ----------------------------------------------------------------
+# A long run of an irregular motion (drillsweep/irregular.py) is cut into batches of
+# ``O_STATS_BATCH`` check intervals after a transient of ``O_STATS_SKIP``; the batch means
+# of its stick, rest and loss-of-contact fractions and of its mean rotation speed and depth
+# of cut are nearly independent draws once a batch outlasts the motion's correlation
+# time, and their spread gives each long-run mean a confidence interval (batch means;
+# Flegal & Jones, Ann. Statist. 38, 2010). The run stops once every interval's half-width
+# is within its tolerance, with ``O_STATS_MIN`` batches at least.
+
+
+MIN_BATCHES = 6  # the fewest batches an interval is taken from (5 degrees of freedom)
+
+
+@leaf
+def t_quantile(dof):
+    """The 97.5 % quantile of Student's t with ``dof`` degrees of freedom, by the
+    Cornish-Fisher expansion about the normal's 1.95996 (Abramowitz & Stegun 26.7.5):
+    0.9 % low at dof = 5, 0.16 % at 9, 0.02 % from 19 on; too low below 5, where no
+    interval is taken (``MIN_BATCHES``)."""
+    z = 1.959963984540054
+    z3, z5 = z * z * z, z * z * z * z * z
+    return z + (z3 + z) / (4.0 * dof) + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * dof * dof)
+
+
+@cold
+def intervals_within(blocks, first, n_batches, batch, fraction_tol, relative_tol):
+    """Whether the 95 % batch-means intervals of the blocks ``first..`` in ``n_batches``
+    batches of ``batch`` blocks are narrow enough: the stick, rest and loss-of-contact
+    fractions' half-widths within ``fraction_tol``, the mean rotation speed's and depth of
+    cut's within ``relative_tol`` of their magnitude."""
+    t = t_quantile(n_batches - 1.0)
+    for column in range(5):
+        total, squares = 0.0, 0.0
+        for k in range(n_batches):
+            value, count = 0.0, 0.0
+            for b in range(first + k * batch, first + (k + 1) * batch):
+                row = blocks[b]
+                count += row[B_COUNT]
+                if column == 0:
+                    value += row[B_STICK]
+                elif column == 1:
+                    value += row[B_REST]
+                elif column == 2:
+                    value += row[B_LOOSE]
+                elif column == 3:
+                    value += row[B_SPEED_SUM]
+                else:
+                    value += row[B_DEPTH_SUM]
+            value /= count
+            total += value
+            squares += value * value
+        mean = total / n_batches
+        variance = max(0.0, (squares - n_batches * mean * mean) / (n_batches - 1.0))
+        half = t * np.sqrt(variance / n_batches)
+        limit = fraction_tol if column < 3 else relative_tol * abs(mean)
+        if half > limit:
+            return False
+    return True
+
+
 @cold
 def end_of_block(par, opt, blocks, metrics, i, n_steps, window, watch_state, acc, block, agreeing):  # fmt: skip  # noqa: E501
-    """Both early stops at the end of a check interval (a block) that ends at stored step
+    """The early stops at the end of a check interval (a block) that ends at stored step
     i: the interval's statistics taken by the perturbation's watch, then kept for the
-    settled-motion test. Returns (0, or 1 for a perturbation that died out, 2 for a
-    motion that settled; the watch's state, a new block's statistics, the blocks kept,
+    settled-motion test and the statistics stop. Returns (0, or 1 for a perturbation that
+    died out, 2 for a motion that settled, 3 for statistics within their tolerances; the
+    watch's state, a new block's statistics, the blocks kept,
     the settled checks in a row, the window of the statistics, in steps)."""
     omega0, d0 = par[P_OMEGA0], 2.0 * np.pi * par[P_V0] / par[P_OMEGA0]
     watch_state, stop = watch(
@@ -291,6 +358,12 @@ def end_of_block(par, opt, blocks, metrics, i, n_steps, window, watch_state, acc
         return 1, watch_state, acc, block, agreeing, EARLY_STOP_BLOCKS * opt[O_CHECK]
     store_block(blocks, block, acc)
     block += 1
+    batch, done = opt[O_STATS_BATCH], block - opt[O_STATS_SKIP]
+    if opt[O_STATS] != 0 and done > 0 and done % batch == 0 and done >= opt[O_STATS_MIN] * batch:
+        tolerances = par[P_STATS_FRACTION_TOL], par[P_STATS_RELATIVE_TOL]
+        if intervals_within(blocks, opt[O_STATS_SKIP], done // batch, batch, *tolerances):
+            metrics[M_EARLY_STOP] = 3.0
+            return 3, watch_state, start_block(), block, agreeing, window
     half = opt[O_SETTLE_HALF]
     if opt[O_SETTLE] != 0 and block >= 2 * half and i >= window:
         left = max(1.0, (n_steps - i) * (1.0 / (half * opt[O_CHECK])))
