@@ -59,10 +59,12 @@ examples: install ## run examples/quickstart.md, its figures into docs/figures/
 
 convergence: install ## maps of both models at dt .. dt/8 (60 x 60), compared per band: results/convergence.json (about 4 min)
 	$(PY) -m drillsweep convergence
+	$(PY) -m drillsweep convergence --statistics --output results/convergence_statistics.json
 
 paper: install ## reproduce the paper into results/paper/ (Fig. 5 at 200 x 200: about 15 min)
 	$(PY) -m drillsweep -m +experiment=fig5 model=original,improved check.labels=all
 	$(PY) -m drillsweep -m +experiment=fig5_half_step model=original,improved check.labels=off output.run_dir=results/sweep/runs/check-half-step
+	$(PY) -m drillsweep -m +experiment=fig5_stick_band model=original,improved
 	$(PY) -m drillsweep.cli.paper
 
 # the peer solver of the benchmarks (jitcdde, compiles C with the system's compiler)
@@ -80,6 +82,7 @@ bench: $(BENCH_STAMP) ## run the benchmarks (about 15 min), write results/bench.
 	$(PY) benchmarks/sweep_scaling.py results/bench.json
 	$(PY) benchmarks/sweep_growth.py results/bench.json
 	$(PY) benchmarks/headline.py results/bench.json
+	$(PY) benchmarks/stick_band.py results/bench.json
 	$(PY) benchmarks/refinement.py results/bench.json
 	$(PY) benchmarks/early_stop.py results/bench.json
 

@@ -265,3 +265,51 @@ def write_report(reports: list[ConvergenceReport], path: Path) -> Path:
     tmp.write_text(json.dumps([r.as_dict() for r in reports], indent=2) + "\n")
     tmp.replace(path)
     return path
+
+
+def compare_statistics(coarse: xr.Dataset, fine: xr.Dataset) -> dict:
+    """Two maps with the stick band's stage, at dt and at dt/2 (their long runs at dt and
+    dt/2, and at dt/2 and dt/4), per band of the plane:
+
+    * ``determined_changed``: cells the coarse map calls determined (or presumed) whose
+      label the fine map changes (the first halving, every kind of motion);
+    * ``irregular_changed_at_quarter_step``: of the coarse map's determined irregular
+      cells, those whose label from the long run at dt/4 (the fine map's second) differs
+      from the coarse map's (the second halving; the first agrees by the rule itself);
+    * ``fractions_agree_at_quarter_step``: of those cells, the share whose stick, rest
+      and off-bottom fractions at dt and dt/4 have overlapping intervals.
+    """
+    from .irregular import IRREGULAR
+    from .labels import statistical_labels
+
+    def pair(ds, name, suffix=""):
+        return ds[f"long_run_{name}{suffix}"].values, ds[f"long_run_{name}_interval{suffix}"].values
+
+    determined = coarse.determined.values != UNDETERMINED
+    irregular = determined & (coarse.motion.values == IRREGULAR)
+    quarter, _ = statistical_labels(
+        pair(fine, "stick_fraction", "_half_step"),
+        pair(fine, "off_bottom_fraction", "_half_step"),
+        fine.attrs.get("statistics_event_threshold", 0.01),
+    )
+    agree = np.ones(irregular.shape, bool)
+    with np.errstate(invalid="ignore"):
+        for name in ("stick_fraction", "rest_fraction", "off_bottom_fraction"):
+            (m, h), (m4, h4) = pair(coarse, name), pair(fine, name, "_half_step")
+            agree &= np.abs(m - m4) <= h + h4
+    fine_examined = fine.motion.values == IRREGULAR
+    out = {}
+    for band, mask in bands(coarse).items():
+        cells = mask & determined
+        kept = mask & irregular & fine_examined
+        out[band] = {
+            "determined": int(cells.sum()),
+            "determined_changed": int((cells & (coarse.label.values != fine.label.values)).sum()),
+            "determined_irregular": int((mask & irregular).sum()),
+            "irregular_compared_at_quarter_step": int(kept.sum()),
+            "irregular_changed_at_quarter_step": int(
+                (kept & (quarter != coarse.label.values)).sum()
+            ),
+            "fractions_agree_at_quarter_step": float(agree[kept].mean()) if kept.any() else None,
+        }
+    return out

@@ -93,7 +93,11 @@ def build_map(
         data.update(_stage_variables(spec, stage, metrics))
     coords = {axis.name: axis.coordinate() for axis in (*spec.axes, *spec.plane)}
     coords.update(_plane_coordinates(spec))
-    return xr.Dataset(data, coords=coords, attrs=_provenance(spec, merged))
+    attrs = _provenance(spec, merged)
+    if stage is not None:  # the stage's settings, as the solver's
+        for key, value in dataclasses.asdict(spec.statistics).items():
+            attrs[f"statistics_{key}"] = int(value) if isinstance(value, bool) else value
+    return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
 def _flag_variables(spec, merged: dict, labels, determined, simulated) -> dict:

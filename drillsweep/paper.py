@@ -265,6 +265,117 @@ def linear_theory_numbers(original_map) -> dict:
     }
 
 
+def stick_band_numbers(stability_map) -> dict:
+    """A map with the stick band's stage: per band of the plane (``convergence.bands``),
+    the stick-slip and bit-bounce cells and how many are determined; the cells of each
+    motion; why the undetermined irregular cells are, with one example each; the cells
+    whose replicas coexist in two states."""
+    from .checks import DETERMINED, REASONS, UNDETERMINED
+    from .convergence import bands
+    from .irregular import IRREGULAR, MOTION_NAMES
+
+    ds = stability_map.transpose("nu", "omega0")
+    label, flags, motion = ds.label.values, ds.determined.values, ds.motion.values
+    reasons = ds.undetermined_reason.values
+    moving = label >= LABEL_CODES["stick_slip"]
+    out = {}
+    for name, mask in bands(stability_map).items():
+        events = mask & moving
+        undetermined = mask & (flags == UNDETERMINED) & (motion == IRREGULAR)
+        examples = {}
+        for code, reason in enumerate(REASONS):
+            where = np.argwhere(undetermined & (reasons == code))
+            if where.size:
+                i, j = where[len(where) // 2]
+                cell = ds.isel(nu=i, omega0=j)
+                examples[reason] = {
+                    "cells": int(len(where)),
+                    "example": {
+                        "omega0": float(cell.omega0),
+                        "nu": float(cell.nu),
+                        **{
+                            f"{q}{suffix}": [
+                                float(cell[f"long_run_{q}{suffix}"]),
+                                float(cell[f"long_run_{q}_interval{suffix}"]),
+                            ]
+                            for q in ("stick_fraction", "off_bottom_fraction")
+                            for suffix in ("", "_half_step")
+                        },
+                        "stick_batch_share": float(cell.stick_batch_share),
+                        "long_run_time": float(cell.long_run_time),
+                    },
+                }
+        out[name] = {
+            "cells": int(mask.sum()),
+            "stick_slip_and_bit_bounce_cells": int(events.sum()),
+            "of_them_determined": int((events & (flags == DETERMINED)).sum()),
+            "determined_share": float(
+                (events & (flags == DETERMINED)).sum() / max(events.sum(), 1)
+            ),
+            "motion": {m: int((mask & (motion == k)).sum()) for k, m in enumerate(MOTION_NAMES)},
+            "undetermined_irregular_by_reason": examples,
+            "coexisting_cells": int((mask & (ds.coexistence.values == 1)).sum()),
+        }
+    return out
+
+
+def long_run_check(stability_map, cells: int = 20, duration: float = 2000.0, seed: int = 5):
+    """The map's long-run fractions against runs of ``duration`` seconds, at ``cells``
+    determined irregular cells drawn at random (named in no issue: a fixed seed): the same
+    settings (the map's run is the start of that one), and the kick changed by 1e-6
+    relatively (a trajectory of its own after some 20 s). Returns, per comparison, the
+    largest difference of each fraction and the share of cells within 0.05."""
+    import dataclasses
+
+    from .checks import DETERMINED
+    from .irregular import IRREGULAR, StatisticsOptions, long_run, long_run_options
+    from .laws import make_law
+    from .solver import Simulator, SolverOptions
+
+    ds = stability_map.transpose("nu", "omega0")
+    picked = (ds.motion.values == IRREGULAR) & (ds.determined.values == DETERMINED)
+    where = np.argwhere(picked)
+    rng = np.random.default_rng(seed)
+    where = where[rng.choice(len(where), min(cells, len(where)), replace=False)]
+    law = make_law(ds.attrs["model"])
+    base = long_run_options(SolverOptions(), StatisticsOptions(cap=duration))
+    base = dataclasses.replace(base, statistics_stop=False)
+    names = ("stick_fraction", "rest_fraction", "off_bottom_fraction")
+    out = {}
+    for tag, kick in (("same_settings", base.kick), ("kick_changed_1e-6", base.kick * (1 + 1e-6))):
+        simulator = Simulator(law=law, options=dataclasses.replace(base, kick=kick))
+        differences = []
+        for i, j in where:
+            cell = ds.isel(nu=i, omega0=j)
+            stats = long_run(simulator, float(cell.omega0), float(cell.nu))
+            differences.append([abs(float(cell[f"long_run_{n}"]) - stats[n]) for n in names])
+        differences = np.array(differences)
+        out[tag] = {
+            "cells": int(len(where)),
+            "largest_difference": dict(zip(names, differences.max(axis=0).tolist(), strict=True)),
+            "share_within_0.05": float((differences <= 0.05).all(axis=1).mean()),
+        }
+    return out
+
+
+def stick_band() -> dict | None:
+    """The stick band of the Fig. 5 maps with the stage (``fig5_<model>_stick_band.nc``,
+    ``make paper``): ``stick_band.json`` and the figure ``fig5_stick_band.png``."""
+    from .plots import plot_stick_band
+    from .storage import open_map
+
+    paths = {m: RESULTS / f"fig5_{m}_stick_band.nc" for m in MODELS}
+    if not all(path.exists() for path in paths.values()):
+        return None
+    maps = {m: open_map(path) for m, path in paths.items()}
+    numbers = {m: stick_band_numbers(maps[m]) for m in MODELS}
+    numbers["against_2000_s_runs"] = {m: long_run_check(maps[m]) for m in MODELS}
+    numbers["compute_hosts"] = {m: maps[m].attrs.get("compute_hosts") for m in MODELS}
+    (RESULTS / "stick_band.json").write_text(json.dumps(numbers, indent=2))
+    plot_stick_band(maps, RESULTS / "fig5_stick_band")
+    return numbers
+
+
 def reproduce() -> None:
     """Simulate, draw and tabulate everything of the paper into ``results/paper/``."""
     from .plots import plot_fig5, plot_map
@@ -336,4 +447,5 @@ def reproduce() -> None:
     numbers["vs_linear"] = {m: against_linear_theory(maps[m]) for m in MODELS}
     numbers["linear_theory"] = linear_theory_numbers(linear)
     (RESULTS / "numbers.json").write_text(json.dumps(numbers, indent=2, default=str))
+    stick_band()
     print(f"figures, tables and numbers written to {RESULTS}/")

@@ -273,3 +273,52 @@ def plot_convergence(reports: list[dict], path=None):
             fig.savefig(f"{path}{suffix}", dpi=130)
         plt.close(fig)
     return fig
+
+
+# the stick band's panels: (variable, colour bar label, colour map, limits or None)
+STICK_BAND_PANELS = (
+    ("lyapunov_exponent", "finite-time Lyapunov exponent [1/s]", "magma", None),
+    ("long_run_stick_fraction", "long-run stick fraction [1]", "viridis", (0.0, 1.0)),
+    ("stick_batch_share", "share of 20 s batches with a stick [1]", "viridis", (0.0, 1.0)),
+    (
+        "long_run_stick_slip_severity",
+        "stick-slip severity (p99 − p1)/(2 mean) [1]",
+        "cividis",
+        None,
+    ),
+    ("stationary_share", "replicas ending stationary [1]", "RdBu", (0.0, 1.0)),
+)
+
+
+def plot_stick_band(maps: dict, path=None, omega0_max: float = 2.2):
+    """The stick band of maps with the stage (``statistics.enabled``): one row per model,
+    one panel per variable of ``STICK_BAND_PANELS`` over ω0 <= ``omega0_max``; irregular
+    cells left undetermined by their statistics are cross-hatched."""
+    from .checks import UNDETERMINED
+    from .irregular import IRREGULAR
+
+    fig, axes = plt.subplots(
+        len(maps),
+        len(STICK_BAND_PANELS),
+        figsize=(3.6 * len(STICK_BAND_PANELS), 3.3 * len(maps)),
+        constrained_layout=True,
+        squeeze=False,
+    )
+    for ax_row, (model, ds) in zip(axes, maps.items(), strict=True):
+        band = ds.sel(omega0=ds.omega0[ds.omega0 <= omega0_max])
+        undetermined = (band.determined.values == UNDETERMINED) & (band.motion.values == IRREGULAR)
+        for ax, (name, label, cmap, limits) in zip(ax_row, STICK_BAND_PANELS, strict=True):
+            vmin, vmax = limits if limits else (None, None)
+            mesh = ax.pcolormesh(
+                band.omega0, band.nu, band[name].values, cmap=cmap, vmin=vmin, vmax=vmax,
+                shading="nearest",
+            )  # fmt: skip
+            _hatch_cells(ax, band.omega0.values, band.nu.values, undetermined, UNDETERMINED_HATCH)
+            fig.colorbar(mesh, ax=ax, label=label, shrink=0.85)
+            ax.set_xlabel(axis_label(band.omega0))
+            ax.set_ylabel(axis_label(band.nu))
+            ax.set_title(f"{model}", fontsize=9)
+    if path is not None:
+        fig.savefig(Path(path).with_suffix(".png"), dpi=110, metadata={"Software": None})
+        plt.close(fig)
+    return fig

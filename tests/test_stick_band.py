@@ -338,3 +338,19 @@ def test_relabel_takes_the_decided_statistical_labels():
     )  # fmt: skip
     # decided: taken (also where not converged); undecided and not irregular: the window's
     assert list(stage.relabel(window)) == [STICK_SLIP, STICK_SLIP, STICK_SLIP, OSCILLATING]
+
+
+def test_convergence_of_a_stage_map_against_itself(band_map):
+    """``convergence.compare_statistics`` of a map against itself: no label changes, and
+    every compared irregular cell's fractions agree (its long run at dt/2 is compared
+    with its own at dt/2)."""
+    from drillsweep.convergence import compare_statistics
+
+    ds, _, _ = band_map
+    report = compare_statistics(ds, ds)["omega0 < 2"]
+    assert report["determined"] > 0 and report["determined_changed"] == 0
+    # a determined irregular cell's dt/2 run agrees with its dt run by the rule itself
+    assert report["irregular_compared_at_quarter_step"] == report["determined_irregular"]
+    if report["determined_irregular"]:
+        assert report["irregular_changed_at_quarter_step"] == 0
+        assert report["fractions_agree_at_quarter_step"] == 1.0

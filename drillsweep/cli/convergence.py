@@ -31,6 +31,12 @@ def parser() -> argparse.ArgumentParser:
     parser.add_argument("--maps", default="results/sweep/convergence")
     parser.add_argument("--output", default="results/convergence.json")
     parser.add_argument("--figure", default="docs/figures/convergence", help="without suffix")
+    parser.add_argument(
+        "--statistics",
+        action="store_true",
+        help="compare maps with the stick band's stage at dt and dt/2 instead (their long "
+        "runs at dt to dt/4), written to --output",
+    )
     parser.add_argument("overrides", nargs="*", help="further sweep overrides (key=value)")
     return parser
 
@@ -53,26 +59,17 @@ def main(argv=None) -> None:
     check_real("--rel", args.rel, lower=0.0, lower_open=True)
     check_real("--fractions", args.fractions, lower=0.0, lower_open=True)
     maps_dir = Path(args.maps)
+    if args.statistics:
+        return statistics_main(args, maps_dir)
     reports = []
     for model in args.models:
         maps = []
         for k in range(args.halvings + 1):
             dt = args.dt / 2**k
             print(f"{model}: sweeping at dt = {dt * 1e3:g} ms", flush=True)
-            maps.append(
-                sweep_map(
-                    f"model={model}",
-                    f"grid.n_omega0={args.n}",
-                    f"grid.n_nu={args.n}",
-                    f"solver.dt={dt!r}",
-                    f"output.path={maps_dir / f'{model}_dt{k}.nc'}",
-                    f"output.run_dir={maps_dir / 'runs'}",
-                    # the first map says which of its labels the numerics decide
-                    f"check.labels={'all' if k == 0 else 'off'}",
-                    *args.overrides,
-                    progress=True,
-                )
-            )
+            # the first map says which of its labels the numerics decide
+            check_labels = f"check.labels={'all' if k == 0 else 'off'}"
+            maps.append(_sweep(args, maps_dir, model, dt, f"{model}_dt{k}", check_labels))
         # the first map with its kick perturbed as the label check perturbs it: which
         # cells' metrics the model itself determines
         check = configs[model].check
@@ -103,6 +100,51 @@ def main(argv=None) -> None:
     written = write_report(reports, args.output)
     plot_convergence([r.as_dict() for r in reports], args.figure)
     print(f"written to {written} and {args.figure}.png")
+
+
+def _sweep(args, maps_dir: Path, model: str, dt: float, name: str, *settings: str):
+    """One map of the study: ``model`` at step ``dt`` on the n × n grid, into
+    ``maps_dir/name.nc``, with the further ``settings`` and the command line's overrides."""
+    from ..sweep import sweep_map
+
+    return sweep_map(
+        f"model={model}",
+        f"grid.n_omega0={args.n}",
+        f"grid.n_nu={args.n}",
+        f"solver.dt={dt!r}",
+        f"output.path={maps_dir / f'{name}.nc'}",
+        f"output.run_dir={maps_dir / 'runs'}",
+        *settings,
+        *args.overrides,
+        progress=True,
+    )
+
+
+def statistics_main(args, maps_dir: Path) -> None:
+    """``--statistics``: each model's map with the stage at dt and at dt/2, compared per
+    band (``convergence.compare_statistics``), into ``--output`` as JSON."""
+    import json
+
+    from ..convergence import compare_statistics
+
+    out = {}
+    for model in args.models:
+        maps = []
+        for k in range(2):
+            dt = args.dt / 2**k
+            print(f"{model}: sweeping with the stick band's stage at dt = {dt * 1e3:g} ms")
+            name = f"{model}_statistics_dt{k}"
+            stage = ("check.labels=all", "statistics.enabled=true")
+            maps.append(_sweep(args, maps_dir, model, dt, name, *stage))
+        out[model] = {
+            "steps_s": [args.dt, args.dt / 2, args.dt / 4],
+            "bands": compare_statistics(*maps),
+            "compute_hosts": maps[0].attrs.get("compute_hosts"),
+        }
+        print(json.dumps(out[model], indent=1), flush=True)
+    Path(args.output).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.output).write_text(json.dumps(out, indent=2))
+    print(f"written to {args.output}")
 
 
 if __name__ == "__main__":
