@@ -56,11 +56,15 @@ class StatisticsOptions:
     event_threshold: float = (
         0.01  # a stick (off-bottom) fraction above which a cell sticks (bounces)
     )
+    # a long run goes on, up to the cap, until the stick and off-bottom fractions'
+    # intervals lie wholly above or below event_threshold, so that its label is decided
+    # (false: it stops once the intervals are within the tolerances alone)
+    decide_labels: bool = True
     replicas: int = 4  # replicas of the first run per stick-band cell (0: none)
     replica_spread: float = 0.05  # their kicks' relative spread about the kick
 
     def __post_init__(self) -> None:
-        for name in ("enabled", "require_convergence"):
+        for name in ("enabled", "require_convergence", "decide_labels"):
             if not isinstance(getattr(self, name), bool):
                 raise ParameterError(f"statistics.{name}", getattr(self, name), "true or false")
         check_real("statistics.cap", self.cap, lower=0.0, lower_open=True, upper=1e5, unit="s")
@@ -100,7 +104,8 @@ _EARLY_STOP = METRIC_INDEX["early_stop"]
 
 
 def long_run_options(solver, options: StatisticsOptions):
-    """The solver of a long run: ``cap`` seconds, the statistics stop on, no settled stop."""
+    """The solver of a long run: ``cap`` seconds, the statistics stop on (waiting for the
+    events' labels with ``decide_labels``), no settled stop."""
     return dataclasses.replace(
         solver,
         duration=options.cap,
@@ -108,6 +113,7 @@ def long_run_options(solver, options: StatisticsOptions):
         early_stop=True,
         settle_stop=False,
         statistics_stop=True,
+        statistics_event_threshold=options.event_threshold if options.decide_labels else 0.0,
     )
 
 

@@ -75,14 +75,17 @@ class SolverOptions:
     # statistics_batch [s], once the 95 % batch-means intervals of the stick, rest and
     # loss-of-contact fractions are within statistics_fraction_tolerance and those of the
     # mean rotation speed and depth of cut within statistics_relative_tolerance of their
-    # value, with statistics_min_batches batches at least; needs early_stop (the check
-    # intervals are its record)
+    # value, with statistics_min_batches batches at least, and with
+    # statistics_event_threshold > 0 once the stick and loss-of-contact fractions'
+    # intervals lie wholly above or below it (0: they need not); needs early_stop (the
+    # check intervals are its record)
     statistics_stop: bool = False
     statistics_batch: float = 20.0
     statistics_transient: float = 20.0
     statistics_min_batches: int = 10
     statistics_fraction_tolerance: float = 0.05
     statistics_relative_tolerance: float = 0.10
+    statistics_event_threshold: float = 0.0
     # steps of dt that one step spans where the motion is smooth (numerics/kernel.py): in
     # contact, neither stuck nor at rest, clear of every switch; 1: every step is dt.
     # Fewer at a point whose delay t_n0 they would resolve by less than
@@ -171,6 +174,12 @@ class SolverOptions:
         )
         for name in ("statistics_fraction_tolerance", "statistics_relative_tolerance"):
             check_real(f"solver.{name}", getattr(self, name), lower=0.0, upper=1.0, lower_open=True)
+        check_real(
+            "solver.statistics_event_threshold",
+            self.statistics_event_threshold,
+            lower=0.0,
+            upper=1.0,
+        )
         if self.statistics_stop and not self.early_stop:
             raise ParameterError(
                 "solver.statistics_stop", True, "false unless solver.early_stop is true"
@@ -406,6 +415,7 @@ class Simulator:
         opt[layout.O_STATS_MIN] = opts.statistics_min_batches
         par[layout.P_STATS_FRACTION_TOL] = opts.statistics_fraction_tolerance
         par[layout.P_STATS_RELATIVE_TOL] = opts.statistics_relative_tolerance
+        par[layout.P_STATS_THRESHOLD] = opts.statistics_event_threshold
         return par, opt
 
     @property

@@ -66,6 +66,10 @@ _SOLVER = {
     "statistics_min_batches": ("1", "batches a long run's statistics stop needs at least"),
     "statistics_fraction_tolerance": ("1", "half-width a time fraction's interval must reach"),
     "statistics_relative_tolerance": ("1", "relative half-width a mean's interval must reach"),
+    "statistics_event_threshold": (
+        "1",
+        "stick and loss-of-contact fractions' intervals must clear it (0: need not)",
+    ),
 }
 
 _STATISTICS = {
@@ -76,6 +80,7 @@ _STATISTICS = {
     "twin_perturbation": ("1", "relative change of the kick of the twin run"),
     "irregular_exponent": ("1/s", "Lyapunov exponent above which a motion is irregular"),
     "event_threshold": ("1", "stick or off-bottom fraction above which the event counts"),
+    "decide_labels": ("", "long runs go on until the events' intervals clear the threshold"),
     "replicas": ("1", "replicas of the first run per stick-band cell"),
     "replica_spread": ("1", "relative spread of the replicas' kicks"),
 }

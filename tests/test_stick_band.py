@@ -135,6 +135,31 @@ def _long(solver: SolverOptions, **changes):
     return Simulator(DrillString(), law, options)
 
 
+def _stopped_batches(simulator, solver):
+    """The batch means of the simulator's last run, recomputed from its stored states."""
+    return batch_means.batches(
+        simulator.histories(), solver.dt, simulator.batch_blocks * solver.check_steps,
+        int(solver.statistics_transient / solver.check_interval) * solver.check_steps, 0.0,
+    )  # fmt: skip
+
+
+def _kernel_rule(per_batch, k, threshold, fraction_tol=0.15, relative_tol=0.3):
+    """The statistics stop's rule over the first k batches, recomputed in Python."""
+    for name in ("stick_fraction", "rest_fraction", "off_bottom_fraction"):
+        mean, half = batch_means.interval(per_batch[name][:k])
+        if half > fraction_tol:
+            return False
+        # the events' intervals clear the label's threshold (rest is no event)
+        decided = mean - half > threshold or mean + half < threshold
+        if threshold > 0.0 and name != "rest_fraction" and not decided:
+            return False
+    for name in ("rotation_speed_mean", "depth_of_cut_mean"):
+        mean, half = batch_means.interval(per_batch[name][:k])
+        if half > relative_tol * abs(mean):
+            return False
+    return True
+
+
 def test_statistics_stop_ends_once_the_intervals_are_narrow():
     """With loose tolerances the kernel stops before the cap (code 3), and the intervals
     recomputed from the stored run are within them; with tight ones it runs to the cap."""
@@ -150,27 +175,38 @@ def test_statistics_stop_ends_once_the_intervals_are_narrow():
     assert stats["rotation_speed_mean_interval"] <= 0.3 * abs(stats["rotation_speed_mean"])
     # the stop is the first batch's end at which the kernel's rule holds: recomputed from
     # the stored run, it holds at n batches and not at n - 1
-    per_batch = batch_means.batches(
-        loose.histories(), solver.dt, loose.batch_blocks * solver.check_steps,
-        int(solver.statistics_transient / solver.check_interval) * solver.check_steps, 0.0,
-    )  # fmt: skip
+    per_batch = _stopped_batches(loose, solver)
     n = per_batch["stick_fraction"].size
     assert n == round((stopped - solver.statistics_transient) / solver.statistics_batch)
-
-    def kernel_rule(k):
-        for name in ("stick_fraction", "rest_fraction", "off_bottom_fraction"):
-            if batch_means.interval(per_batch[name][:k])[1] > 0.15:
-                return False
-        for name in ("rotation_speed_mean", "depth_of_cut_mean"):
-            mean, half = batch_means.interval(per_batch[name][:k])
-            if half > 0.3 * abs(mean):
-                return False
-        return True
-
-    assert kernel_rule(n)
-    assert n == solver.statistics_min_batches or not kernel_rule(n - 1)
+    threshold = loose.options.statistics_event_threshold
+    assert threshold == StatisticsOptions().event_threshold  # decide_labels: on by default
+    assert _kernel_rule(per_batch, n, threshold)
+    assert n == solver.statistics_min_batches or not _kernel_rule(per_batch, n - 1, threshold)
     tight = _long(solver, statistics_fraction_tolerance=1e-4, duration=200.0)
     assert tight.run(*CHAOTIC).metrics[METRIC_INDEX["time_end"]] == pytest.approx(200.0)
+
+
+def test_statistics_stop_waits_for_a_decided_label():
+    """A threshold inside the stick fraction's interval at the stop of a run that need
+    not decide its label: the run with that threshold goes on, to the first batch at
+    which the interval clears it (or the cap)."""
+    _, solver = split_options("original", {})
+    loose = dict(statistics_fraction_tolerance=0.15, statistics_relative_tolerance=0.3)
+    free = _long(solver, statistics_event_threshold=0.0, **loose)
+    free.run(*CHAOTIC)
+    first = _stopped_batches(free, solver)
+    n = first["stick_fraction"].size
+    threshold = batch_means.interval(first["stick_fraction"])[0]  # the mean: undecided
+    assert _kernel_rule(first, n, 0.0) and not _kernel_rule(first, n, threshold)
+    waiting = _long(solver, statistics_event_threshold=threshold, **loose)
+    result = waiting.run(*CHAOTIC)
+    later = _stopped_batches(waiting, solver)
+    m = later["stick_fraction"].size
+    assert m > n
+    if result.metrics[METRIC_INDEX["early_stop"]] == 3.0:
+        assert _kernel_rule(later, m, threshold) and not _kernel_rule(later, m - 1, threshold)
+    else:
+        assert result.metrics[METRIC_INDEX["time_end"]] == pytest.approx(600.0)
 
 
 def test_statistics_stop_needs_the_check_intervals():
@@ -178,6 +214,10 @@ def test_statistics_stop_needs_the_check_intervals():
         SolverOptions(statistics_stop=True, early_stop=False)
     with pytest.raises(ParameterError, match="solver.statistics_min_batches"):
         SolverOptions(statistics_min_batches=2)
+    with pytest.raises(ParameterError, match="solver.statistics_event_threshold"):
+        SolverOptions(statistics_event_threshold=-0.1)
+    with pytest.raises(ParameterError, match="statistics.decide_labels"):
+        StatisticsOptions(decide_labels="yes")
 
 
 def test_labels_from_intervals():

@@ -17,7 +17,9 @@ P_REST_PROPORTIONAL = 20  # 1: friction torque at axial rest α T_f; 0: the full
 P_SETTLE_TOL, P_SETTLE_FRACTION_TOL = 21, 22  # tolerances of the settled-motion stop
 # the statistics stop's interval half-widths: of a time fraction, and of a mean relative
 P_STATS_FRACTION_TOL, P_STATS_RELATIVE_TOL = 23, 24
-N_PAR = 25
+# the stick and loss-of-contact fractions' intervals must also clear this (0: they need not)
+P_STATS_THRESHOLD = 25
+N_PAR = 26
 
 # ---- integer options -------------------------------------------------------------------
 O_STEPS, O_WINDOW, O_EARLY, O_MAX_ITER, O_CHECK = range(5)

@@ -72,6 +72,7 @@ from .layout import (
     P_SETTLE_TOL,
     P_STATS_FRACTION_TOL,
     P_STATS_RELATIVE_TOL,
+    P_STATS_THRESHOLD,
     P_V0,
 )
 
@@ -288,7 +289,10 @@ def settled(blocks, end, half, extrapolation, tol, fraction_tol):
 # of cut are nearly independent draws once a batch outlasts the motion's correlation
 # time, and their spread gives each long-run mean a confidence interval (batch means;
 # Flegal & Jones, Ann. Statist. 38, 2010). The run stops once every interval's half-width
-# is within its tolerance, with ``O_STATS_MIN`` batches at least.
+# is within its tolerance, with ``O_STATS_MIN`` batches at least, and (with a threshold
+# ``P_STATS_THRESHOLD`` > 0) once the stick and loss-of-contact fractions' intervals lie
+# wholly above or below it: an interval that holds the threshold leaves the cell's label
+# undecided (labels.statistical_labels), and a longer run narrows it.
 
 
 MIN_BATCHES = 6  # the fewest batches an interval is taken from (5 degrees of freedom)
@@ -306,11 +310,12 @@ def t_quantile(dof):
 
 
 @cold
-def intervals_within(blocks, first, n_batches, batch, fraction_tol, relative_tol):
+def intervals_within(blocks, first, n_batches, batch, fraction_tol, relative_tol, threshold):
     """Whether the 95 % batch-means intervals of the blocks ``first..`` in ``n_batches``
     batches of ``batch`` blocks are narrow enough: the stick, rest and loss-of-contact
     fractions' half-widths within ``fraction_tol``, the mean rotation speed's and depth of
-    cut's within ``relative_tol`` of their magnitude."""
+    cut's within ``relative_tol`` of their magnitude; with ``threshold`` > 0, the stick
+    and loss-of-contact fractions' intervals also wholly above or below ``threshold``."""
     t = t_quantile(n_batches - 1.0)
     for column in range(5):
         total, squares = 0.0, 0.0
@@ -338,6 +343,9 @@ def intervals_within(blocks, first, n_batches, batch, fraction_tol, relative_tol
         limit = fraction_tol if column < 3 else relative_tol * abs(mean)
         if half > limit:
             return False
+        if threshold > 0.0 and column != 1:  # the label's events: decided?
+            if not (mean - half > threshold or mean + half < threshold):
+                return False
     return True
 
 
@@ -360,7 +368,7 @@ def end_of_block(par, opt, blocks, metrics, i, n_steps, window, watch_state, acc
     block += 1
     batch, done = opt[O_STATS_BATCH], block - opt[O_STATS_SKIP]
     if opt[O_STATS] != 0 and done > 0 and done % batch == 0 and done >= opt[O_STATS_MIN] * batch:
-        tolerances = par[P_STATS_FRACTION_TOL], par[P_STATS_RELATIVE_TOL]
+        tolerances = par[P_STATS_FRACTION_TOL], par[P_STATS_RELATIVE_TOL], par[P_STATS_THRESHOLD]
         if intervals_within(blocks, opt[O_STATS_SKIP], done // batch, batch, *tolerances):
             metrics[M_EARLY_STOP] = 3.0
             return 3, watch_state, start_block(), block, agreeing, window
