@@ -73,6 +73,16 @@ METRICS = (
     Metric("window_length", "s", "length of the evaluation window"),
     Metric("stationary_depth_of_cut", "m", "depth of cut per revolution d0 of stationary drilling"),
     Metric("coarse_fraction", "1", "time fraction of the run advanced by coarse steps"),
+    # robust amplitudes: a window's extremes of a chaotic motion grow with its length,
+    # its percentiles do not (drillsweep/batch_means.py takes the same over long runs)
+    Metric("rotation_speed_p01", "rad/s", "1st percentile of the bit rotation speed"),
+    Metric("rotation_speed_p99", "rad/s", "99th percentile of the bit rotation speed"),
+    Metric(
+        "stick_slip_severity",
+        "1",
+        "stick-slip severity (p99 - p1) / (2 mean) of the bit rotation speed",
+        map_variable=True,
+    ),
 )
 METRIC_INDEX = {metric.name: k for k, metric in enumerate(METRICS)}
 METRIC_NAMES = tuple(metric.name for metric in METRICS)

@@ -22,7 +22,7 @@ from .numerics import kernel as numerics_kernel
 from .numerics.cache import compile_kernel
 from .numerics.contacts import REST_TORQUES
 from .numerics.kernel import kernel_for
-from .numerics.statistics import MIN_BATCHES
+from .numerics.statistics import EARLY_STOP_BLOCKS, MIN_BATCHES
 from .outputs import (
     LABEL_NAMES,
     METRIC_NAMES,
@@ -357,6 +357,11 @@ class Simulator:
         blocks = self.options.n_steps // self.options.check_steps + 1
         self._blocks = np.empty((blocks, layout.N_BLOCK))  # the settled-motion stop's record
         self._events = np.empty(breaks.EVENT_FIELDS * breaks.EVENT_SLOTS)  # coarse steps' record
+        # the window's states, reordered for its percentiles (the window of an early stop
+        # included)
+        window = int(round(self.options.window / self.options.dt))
+        longest = max(window, EARLY_STOP_BLOCKS * self.options.check_steps)
+        self._scratch = np.empty(min(longest, self.options.n_steps) + 1)
         self._last = None
         self._kernel = kernel_for(
             self.law.parts,
@@ -459,6 +464,7 @@ class Simulator:
             self._surface,
             self._blocks,
             self._events,
+            self._scratch,
             metrics,
         )
 

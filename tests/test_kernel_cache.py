@@ -94,7 +94,7 @@ if sys.argv[1] == "helpers-first":  # compile the helpers on their own, before t
     from_python(delay._hermite_slope)(0.1, 0.2, 0.3, 0.4, 0.5, 0.6)
     par, history = np.ones(N_PAR), np.ones(11)
     from_python(statistics.window_statistics)(par, 5, 10, history, history, history,
-        history, np.zeros(11, np.int8), 1.0, np.zeros(N_METRICS))
+        history, np.zeros(11, np.int8), 1.0, np.ones(11), np.zeros(N_METRICS))
 from drillsweep import simulate_point
 for model in ("original", "improved"):
     for depth_of_cut in ("delay", "surface"):

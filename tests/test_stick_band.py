@@ -394,3 +394,24 @@ def test_convergence_of_a_stage_map_against_itself(band_map):
     if report["determined_irregular"]:
         assert report["irregular_changed_at_quarter_step"] == 0
         assert report["fractions_agree_at_quarter_step"] == 1.0
+
+
+@pytest.mark.parametrize("point", [CHAOTIC, LIMIT_CYCLE])
+def test_window_severity_is_that_of_the_stored_window(point):
+    """The window's percentiles and stick-slip severity (the kernel's window_statistics)
+    against numpy's over the stored states of the window: the chaotic cell's full run and
+    the limit cycle's settled stop."""
+    _, solver = split_options("original", {})
+    simulator = Simulator(DrillString(), split_options("original", {})[0], solver)
+    metrics = simulator.run(*point).metrics
+    n_end = int(metrics[METRIC_INDEX["steps"]])
+    window = int(round(metrics[METRIC_INDEX["window_length"]] / solver.dt))
+    speed = simulator.histories()["rotation_speed"][n_end - window : n_end + 1]
+    p01, p99 = np.percentile(speed, [1.0, 99.0])
+    assert metrics[METRIC_INDEX["rotation_speed_p01"]] == pytest.approx(p01, rel=1e-12)
+    assert metrics[METRIC_INDEX["rotation_speed_p99"]] == pytest.approx(p99, rel=1e-12)
+    severity = (p99 - p01) / (2.0 * speed.mean())
+    assert metrics[METRIC_INDEX["stick_slip_severity"]] == pytest.approx(severity, rel=1e-9)
+    # a robust amplitude: within the window's extremes
+    assert metrics[METRIC_INDEX["rotation_speed_min"]] <= p01 < p99
+    assert p99 <= metrics[METRIC_INDEX["rotation_speed_max"]]

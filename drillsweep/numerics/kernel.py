@@ -3,7 +3,7 @@
 ``kernel_for(law_parts, "linear_acceleration", "delay", key)`` returns a numba function
 
     simulate(par, opt, lp, rows, phases, pos, vel, ang, spd, dep, wob, tob, flags,
-             surface, blocks, events, metrics) -> status
+             surface, blocks, events, scratch, metrics) -> status
 
 that integrates eqs. 7-8 from the kicked uniform-drilling history, writes the histories
 (U, U̇, Φ, Φ̇, d, weight and torque on bit, flags) and the metrics into arrays its caller
@@ -108,7 +108,7 @@ def state_status(end, t1, omega0, v0, u_range):
 def make_simulate(begin, prepare, take, commit):
     """The kernel's Python function: the loop over the pieces (module docstring)."""
 
-    def simulate(par, opt, lp, rows, phases, pos, vel, ang, spd, dep, wob, tob, flags, surface, blocks, events, metrics):  # fmt: skip  # noqa: E501
+    def simulate(par, opt, lp, rows, phases, pos, vel, ang, spd, dep, wob, tob, flags, surface, blocks, events, scratch, metrics):  # fmt: skip  # noqa: E501
         """Integrate from the kicked uniform-drilling history; write histories and metrics.
 
         Arrays (float64 unless stated): ``par`` (layout.N_PAR,), ``opt`` int64
@@ -117,7 +117,8 @@ def make_simulate(begin, prepare, take, commit):
         (n_steps+1,) U, U̇, Φ, Φ̇, d, W, T, ``flags`` int8 (n_steps+1,), ``surface`` (M,),
         ``blocks`` (n_steps // check interval + 1, N_BLOCK) scratch of the settled-motion
         stop, ``events`` (breaks.EVENT_FIELDS × breaks.EVENT_SLOTS,) scratch of the
-        higher-order coarse steps, ``metrics`` (N_METRICS,). Returns a status code.
+        higher-order coarse steps, ``scratch`` (window + 1,) room for the window's
+        percentiles, ``metrics`` (N_METRICS,). Returns a status code.
         """
         n_steps, early_stop, check = opt[O_STEPS], opt[O_EARLY] != 0, opt[O_CHECK]
         dt, omega0, v0 = par[P_DT], par[P_OMEGA0], par[P_V0]
@@ -164,7 +165,7 @@ def make_simulate(begin, prepare, take, commit):
                     n_end = i
                     break
         finish(par, window, n_end, status, max_lag, evaluations, coarse_stored, pos, vel,
-               spd, dep, flags, metrics)  # fmt: skip
+               spd, dep, flags, scratch, metrics)  # fmt: skip
         return status
 
     return simulate

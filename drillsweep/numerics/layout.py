@@ -80,4 +80,7 @@ M_EVALUATIONS = METRIC_INDEX["force_evaluations_per_step"]
 M_WINDOW = METRIC_INDEX["window_length"]
 M_D0 = METRIC_INDEX["stationary_depth_of_cut"]
 M_COARSE = METRIC_INDEX["coarse_fraction"]
+M_SPEED_P01 = METRIC_INDEX["rotation_speed_p01"]
+M_SPEED_P99 = METRIC_INDEX["rotation_speed_p99"]
+M_SEVERITY = METRIC_INDEX["stick_slip_severity"]
 # every metric has its index here (tests/test_outputs.py checks it)

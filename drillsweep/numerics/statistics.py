@@ -45,9 +45,12 @@ from .layout import (
     M_MAX_LAG,
     M_PENETRATION_RATE,
     M_REST_FRACTION,
+    M_SEVERITY,
     M_SPEED_MAX,
     M_SPEED_MEAN,
     M_SPEED_MIN,
+    M_SPEED_P01,
+    M_SPEED_P99,
     M_STEPS,
     M_STICK_EVENTS,
     M_STICK_FRACTION,
@@ -105,9 +108,55 @@ def watch(state, acc, omega0, d0, inv_omega0, inv_d0, tolerance):
     return (block_max, decaying_blocks, events), stop
 
 
+@part
+def select(values, n, k):
+    """Reorder ``values[:n]`` in place so that ``values[k]`` is its k-th smallest (from 0)
+    and none after it is smaller: Hoare's selection (quickselect), median-of-three pivots,
+    linear in n on average and allocating nothing."""
+    low, high = 0, n - 1
+    while high > low:
+        middle = (low + high) // 2
+        a, b, c = values[low], values[middle], values[high]
+        pivot = max(min(a, b), min(max(a, b), c))
+        i, j = low, high
+        while i <= j:
+            while values[i] < pivot:
+                i += 1
+            while values[j] > pivot:
+                j -= 1
+            if i <= j:
+                values[i], values[j] = values[j], values[i]
+                i += 1
+                j -= 1
+        if k <= j:
+            high = j
+        elif k >= i:
+            low = i
+        else:
+            return
+
+
+@part
+def percentile(values, n, q):
+    """The ``q``-th percentile of ``values[:n]`` by numpy's default (linear) rule: at the
+    fractional rank (n − 1) q/100 between the order statistics either side; reorders
+    ``values[:n]``."""
+    rank = (n - 1) * q / 100.0
+    low = int(np.floor(rank))
+    select(values, n, low)
+    below, above = values[low], values[low]
+    if low + 1 < n:
+        above = values[low + 1]
+        for k in range(low + 2, n):
+            above = min(above, values[k])
+    return below + (rank - low) * (above - below)
+
+
 @cold
-def window_statistics(par, window, n_end, pos, vel, spd, dep, flags, d0, metrics):
-    """Extremes, means, time fractions and event counts over the last ``window`` steps."""
+def window_statistics(par, window, n_end, pos, vel, spd, dep, flags, d0, scratch, metrics):
+    """Extremes, percentiles, means, time fractions and event counts over the last
+    ``window`` steps (``scratch``: room for the window's states, which the percentiles
+    reorder; NaN where it has too little)."""
     start = max(0, n_end - window)
     middle = (start + n_end) // 2
     omega0 = par[P_OMEGA0]
@@ -159,6 +208,15 @@ def window_statistics(par, window, n_end, pos, vel, spd, dep, flags, d0, metrics
     metrics[M_BOUNCE_EVENTS] = bounce_events
     metrics[M_DEVIATION_FIRST] = dev_first
     metrics[M_DEVIATION_SECOND] = dev_second
+    # robust amplitudes, as drillsweep/batch_means.py takes them (numpy's linear rule)
+    p01, p99 = np.nan, np.nan
+    if count <= scratch.size:
+        for k in range(count):  # an element copy: a slice's may allocate (no runtime)
+            scratch[k] = spd[start + k]
+        p01, p99 = percentile(scratch, count, 1.0), percentile(scratch, count, 99.0)
+    metrics[M_SPEED_P01], metrics[M_SPEED_P99] = p01, p99
+    mean = s_sum / count
+    metrics[M_SEVERITY] = (p99 - p01) / (2.0 * mean) if mean != 0.0 else np.inf
     span = (n_end - start) * par[P_DT]
     # the rate at which the hole deepens (never negative); the bit's own mean velocity,
     # which a window ending in a bounce makes negative, is axial_velocity_mean
@@ -384,7 +442,7 @@ def end_of_block(par, opt, blocks, metrics, i, n_steps, window, watch_state, acc
 
 
 @cold
-def finish(par, window, n_end, status, max_lag, evaluations, coarse_stored, pos, vel, spd, dep, flags, metrics):  # fmt: skip  # noqa: E501
+def finish(par, window, n_end, status, max_lag, evaluations, coarse_stored, pos, vel, spd, dep, flags, scratch, metrics):  # fmt: skip  # noqa: E501
     """The run's metrics: its length and cost, and the window statistics of a run that
     ended without a numerical failure."""
     dt = par[P_DT]
@@ -397,4 +455,4 @@ def finish(par, window, n_end, status, max_lag, evaluations, coarse_stored, pos,
     metrics[M_D0] = d0
     metrics[M_COARSE] = coarse_stored / max(n_end, 1)
     if status == OK:
-        window_statistics(par, window, n_end, pos, vel, spd, dep, flags, d0, metrics)
+        window_statistics(par, window, n_end, pos, vel, spd, dep, flags, d0, scratch, metrics)
