@@ -109,7 +109,16 @@ def _hatch_cells(ax, columns: np.ndarray, rows: np.ndarray, mask: np.ndarray, ha
     )
 
 
-def plot_map(stability_map, ax=None, *, title: str | None = None, legend=True):
+def plot_map(
+    stability_map,
+    ax=None,
+    *,
+    title: str | None = None,
+    legend=True,
+    variable: str | None = None,
+    cmap="viridis",
+    limits: tuple[float, float] | None = None,
+):
     """Label map of a sweep: one colour and legend entry per label, stationary boundary.
 
     ``stability_map`` is a map (``xarray.open_dataset`` of a drillsweep map) or its
@@ -119,6 +128,11 @@ def plot_map(stability_map, ax=None, *, title: str | None = None, legend=True):
     the axes, right of the map. Cells whose label the numerics do not decide (the map's
     ``determined`` flag) are cross-hatched, and those adaptive refinement labelled
     without a run (``grid.refine``) dotted.
+
+    ``variable``: draw that variable of the map instead of the labels, in ``cmap`` over
+    ``limits`` (its range where None), with a colour bar of its long name and units; for
+    example ``variable="stick_batch_share"``, the share of 20 s batches with a stick of
+    a map with the stick band's stage, or ``"stick_slip_severity"``.
     """
     from matplotlib.colors import BoundaryNorm, ListedColormap
     from matplotlib.patches import Patch
@@ -128,16 +142,21 @@ def plot_map(stability_map, ax=None, *, title: str | None = None, legend=True):
     stability_map, (rows, columns) = as_label_map(stability_map)
     if ax is None:
         _, ax = plt.subplots(figsize=(8.2, 4.5), constrained_layout=True)
-    cmap = ListedColormap([LABEL_COLOURS[name] for name in LABEL_NAMES])
-    norm = BoundaryNorm(np.arange(len(LABEL_NAMES) + 1) - 0.5, cmap.N)
-    ax.pcolormesh(
-        stability_map[columns],
-        stability_map[rows],
-        stability_map["label"].values,
-        cmap=cmap,
-        norm=norm,
-        shading="nearest",
+    if variable is None:
+        colours = ListedColormap([LABEL_COLOURS[name] for name in LABEL_NAMES])
+        norm = BoundaryNorm(np.arange(len(LABEL_NAMES) + 1) - 0.5, colours.N)
+        values, options = stability_map["label"].values, {"cmap": colours, "norm": norm}
+    else:
+        if variable not in stability_map:
+            raise ParameterError("variable", variable, "a variable of the map")
+        values = stability_map[variable].transpose(rows, columns).values
+        vmin, vmax = limits if limits else (None, None)
+        options = {"cmap": cmap, "vmin": vmin, "vmax": vmax}
+    mesh = ax.pcolormesh(
+        stability_map[columns], stability_map[rows], values, shading="nearest", **options
     )
+    if variable is not None:
+        ax.figure.colorbar(mesh, ax=ax, label=axis_label(stability_map[variable]), shrink=0.85)
     flagged = _flagged(stability_map, (rows, columns))
     two_d = min(stability_map.sizes[rows], stability_map.sizes[columns]) > 1
     for mask, hatch, _ in flagged:
@@ -145,7 +164,7 @@ def plot_map(stability_map, ax=None, *, title: str | None = None, legend=True):
     if two_d:
         for curve in stationary_boundary(stability_map):
             ax.plot(curve[:, 0], curve[:, 1], color="k", lw=1.5)
-    if legend:
+    if legend and variable is None:
         present = np.unique(stability_map["label"].values)
         handles = [
             Patch(color=LABEL_COLOURS[LABEL_NAMES[c]], label=LABEL_NAMES[c].replace("_", " "))
@@ -275,49 +294,31 @@ def plot_convergence(reports: list[dict], path=None):
     return fig
 
 
-# the stick band's panels: (variable, colour bar label, colour map, limits or None)
+# the stick band's panels: (variable, colour map, limits or None)
 STICK_BAND_PANELS = (
-    ("lyapunov_exponent", "finite-time Lyapunov exponent [1/s]", "magma", None),
-    ("long_run_stick_fraction", "long-run stick fraction [1]", "viridis", (0.0, 1.0)),
-    ("stick_batch_share", "share of 20 s batches with a stick [1]", "viridis", (0.0, 1.0)),
-    (
-        "long_run_stick_slip_severity",
-        "stick-slip severity (p99 − p1)/(2 mean) [1]",
-        "cividis",
-        None,
-    ),
-    ("stationary_share", "replicas ending stationary [1]", "RdBu", (0.0, 1.0)),
+    ("lyapunov_exponent", "magma", None),
+    ("long_run_stick_fraction", "viridis", (0.0, 1.0)),
+    ("stick_batch_share", "viridis", (0.0, 1.0)),
+    ("long_run_stick_slip_severity", "cividis", None),
+    ("stationary_share", "RdBu", (0.0, 1.0)),
 )
 
 
 def plot_stick_band(maps: dict, path=None, omega0_max: float = 2.2):
     """The stick band of maps with the stage (``statistics.enabled``): one row per model,
-    one panel per variable of ``STICK_BAND_PANELS`` over ω0 <= ``omega0_max``; irregular
-    cells left undetermined by their statistics are cross-hatched."""
-    from .checks import UNDETERMINED
-    from .irregular import IRREGULAR
-
+    one ``plot_map`` panel per variable of ``STICK_BAND_PANELS`` over ω0 <=
+    ``omega0_max``, undetermined cells cross-hatched."""
     fig, axes = plt.subplots(
         len(maps),
         len(STICK_BAND_PANELS),
-        figsize=(3.6 * len(STICK_BAND_PANELS), 3.3 * len(maps)),
+        figsize=(3.9 * len(STICK_BAND_PANELS), 3.3 * len(maps)),
         constrained_layout=True,
         squeeze=False,
     )
     for ax_row, (model, ds) in zip(axes, maps.items(), strict=True):
         band = ds.sel(omega0=ds.omega0[ds.omega0 <= omega0_max])
-        undetermined = (band.determined.values == UNDETERMINED) & (band.motion.values == IRREGULAR)
-        for ax, (name, label, cmap, limits) in zip(ax_row, STICK_BAND_PANELS, strict=True):
-            vmin, vmax = limits if limits else (None, None)
-            mesh = ax.pcolormesh(
-                band.omega0, band.nu, band[name].values, cmap=cmap, vmin=vmin, vmax=vmax,
-                shading="nearest",
-            )  # fmt: skip
-            _hatch_cells(ax, band.omega0.values, band.nu.values, undetermined, UNDETERMINED_HATCH)
-            fig.colorbar(mesh, ax=ax, label=label, shrink=0.85)
-            ax.set_xlabel(axis_label(band.omega0))
-            ax.set_ylabel(axis_label(band.nu))
-            ax.set_title(f"{model}", fontsize=9)
+        for ax, (name, cmap, limits) in zip(ax_row, STICK_BAND_PANELS, strict=True):
+            plot_map(band, ax, title=model, variable=name, cmap=cmap, limits=limits)
     if path is not None:
         fig.savefig(Path(path).with_suffix(".png"), dpi=110, metadata={"Software": None})
         plt.close(fig)

@@ -415,3 +415,24 @@ def test_window_severity_is_that_of_the_stored_window(point):
     # a robust amplitude: within the window's extremes
     assert metrics[METRIC_INDEX["rotation_speed_min"]] <= p01 < p99
     assert p99 <= metrics[METRIC_INDEX["rotation_speed_max"]]
+
+
+def test_plot_map_draws_a_stage_variable(band_map, tmp_path):
+    """``plot_map(variable=...)`` draws the share of batches with a stick, its colour bar
+    named by the variable's long name and units, and the stick band's figure draws each
+    panel so; a name the map does not hold is refused."""
+    from drillsweep.plots import STICK_BAND_PANELS, plot_map, plot_stick_band
+
+    ds, _, _ = band_map
+    ax = plot_map(ds, variable="stick_batch_share", limits=(0.0, 1.0))
+    bar = ax.figure.axes[-1]
+    share = ds.stick_batch_share.attrs
+    assert bar.get_ylabel() == f"{share['long_name']} [{share['units']}]"
+    drawn = ax.collections[0].get_array()
+    shown = np.ma.masked_invalid(ds.stick_batch_share.transpose("nu", "omega0").values).ravel()
+    assert np.ma.allequal(drawn.ravel(), shown)
+    with pytest.raises(ParameterError, match="variable"):
+        plot_map(ds, variable="no_such_variable")
+    fig = plot_stick_band({"original": ds}, tmp_path / "band")
+    assert (tmp_path / "band.png").stat().st_size > 0
+    assert len(fig.axes) == 2 * len(STICK_BAND_PANELS)  # a panel and its colour bar each
