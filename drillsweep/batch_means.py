@@ -37,6 +37,9 @@ QUANTITIES = (
 )
 QUANTITY_NAMES = tuple(name for name, _, _ in QUANTITIES)
 FRACTIONS = QUANTITY_NAMES[:3]
+# the quantities whose intervals the statistics stop narrows (numerics/statistics.py):
+# the others' are reported, and at 2 000 s the percentiles' are still ±10-40 %
+STOPPING = (*FRACTIONS, "rotation_speed_mean")
 # the shares of batches in which an event occurs: stick, and a bounce (a clearance above
 # solver.bounce_tolerance d0, the rule of the window labels)
 SHARES = ("stick_batch_share", "bounce_batch_share")
@@ -74,7 +77,7 @@ def batches(histories: dict, dt: float, batch_steps: int, skip_steps: int, clear
         "rest_fraction": (flags & F_REST).astype(bool).mean(axis=1),
         "off_bottom_fraction": (flags & F_LOOSE).astype(bool).mean(axis=1),
         "rotation_speed_mean": speed.mean(axis=1),
-        "depth_of_cut_mean": depth.mean(axis=1),  # the statistics stop's, not a quantity
+        "depth_of_cut_mean": depth.mean(axis=1),  # not a quantity (its interval is wide)
     }
     if n:
         for name, values in (("rotation_speed", speed), ("depth_of_cut", depth)):
@@ -98,9 +101,11 @@ def batches(histories: dict, dt: float, batch_steps: int, skip_steps: int, clear
 
 
 def converged(intervals: dict, fraction_tolerance: float, relative_tolerance: float) -> bool:
-    """Whether every quantity's interval is narrow enough: a fraction's half-width within
-    ``fraction_tolerance``, any other's within ``relative_tolerance`` of its magnitude."""
-    for name in QUANTITY_NAMES:
+    """Whether the intervals of the quantities the statistics stop narrows (``STOPPING``)
+    are narrow enough, by its rule: a fraction's half-width within
+    ``fraction_tolerance``, the mean rotation speed's within ``relative_tolerance`` of its
+    magnitude."""
+    for name in STOPPING:
         mean, half = intervals[name]
         limit = fraction_tolerance if name in FRACTIONS else relative_tolerance * abs(mean)
         if not half <= limit:

@@ -73,9 +73,9 @@ class SolverOptions:
     # stop a long run once its statistics are known well enough (numerics/statistics.py,
     # the runs of drillsweep/irregular.py): after statistics_transient, in batches of
     # statistics_batch [s], once the 95 % batch-means intervals of the stick, rest and
-    # loss-of-contact fractions are within statistics_fraction_tolerance and those of the
-    # mean rotation speed and depth of cut within statistics_relative_tolerance of their
-    # value, with statistics_min_batches batches at least, and with
+    # loss-of-contact fractions are within statistics_fraction_tolerance and that of the
+    # mean rotation speed within statistics_relative_tolerance of its value, with
+    # statistics_min_batches batches at least, and with
     # statistics_event_threshold > 0 once the stick and loss-of-contact fractions'
     # intervals lie wholly above or below it (0: they need not); needs early_stop (the
     # check intervals are its record)

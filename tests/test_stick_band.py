@@ -153,7 +153,7 @@ def _kernel_rule(per_batch, k, threshold, fraction_tol=0.15, relative_tol=0.3):
         decided = mean - half > threshold or mean + half < threshold
         if threshold > 0.0 and name != "rest_fraction" and not decided:
             return False
-    for name in ("rotation_speed_mean", "depth_of_cut_mean"):
+    for name in ("rotation_speed_mean",):
         mean, half = batch_means.interval(per_batch[name][:k])
         if half > relative_tol * abs(mean):
             return False
@@ -173,6 +173,7 @@ def test_statistics_stop_ends_once_the_intervals_are_narrow():
     for name in batch_means.FRACTIONS:
         assert stats[f"{name}_interval"] <= 0.15
     assert stats["rotation_speed_mean_interval"] <= 0.3 * abs(stats["rotation_speed_mean"])
+    assert stats["converged"] == 1.0  # the stop's rule and the map's flag are one
     # the stop is the first batch's end at which the kernel's rule holds: recomputed from
     # the stored run, it holds at n batches and not at n - 1
     per_batch = _stopped_batches(loose, solver)
@@ -436,3 +437,15 @@ def test_plot_map_draws_a_stage_variable(band_map, tmp_path):
     fig = plot_stick_band({"original": ds}, tmp_path / "band")
     assert (tmp_path / "band.png").stat().st_size > 0
     assert len(fig.axes) == 2 * len(STICK_BAND_PANELS)  # a panel and its colour bar each
+
+
+def test_converged_reads_the_quantities_the_stop_narrows():
+    """A cell converges when its fractions and mean speed are within the tolerances,
+    however wide its percentiles' intervals (reported, not narrowed); not when one of
+    those is wide."""
+    intervals = {name: (1.0, 0.01) for name in batch_means.QUANTITY_NAMES}
+    intervals["rotation_speed_p99"] = (1.0, 0.5)
+    assert batch_means.converged(intervals, 0.05, 0.1)
+    for name in batch_means.STOPPING:
+        wide = dict(intervals, **{name: (1.0, 0.2)})
+        assert not batch_means.converged(wide, 0.05, 0.1), name

@@ -371,11 +371,13 @@ def t_quantile(dof):
 def intervals_within(blocks, first, n_batches, batch, fraction_tol, relative_tol, threshold):
     """Whether the 95 % batch-means intervals of the blocks ``first..`` in ``n_batches``
     batches of ``batch`` blocks are narrow enough: the stick, rest and loss-of-contact
-    fractions' half-widths within ``fraction_tol``, the mean rotation speed's and depth of
-    cut's within ``relative_tol`` of their magnitude; with ``threshold`` > 0, the stick
-    and loss-of-contact fractions' intervals also wholly above or below ``threshold``."""
+    fractions' half-widths within ``fraction_tol``, the mean rotation speed's within
+    ``relative_tol`` of its magnitude; with ``threshold`` > 0, the stick and
+    loss-of-contact fractions' intervals also wholly above or below ``threshold``. (Not
+    the mean depth of cut: a bouncing bit's spikes of d after each landing leave its
+    interval at ±15-50 % after 2 000 s; the rate of penetration is reported instead.)"""
     t = t_quantile(n_batches - 1.0)
-    for column in range(5):
+    for column in range(4):
         total, squares = 0.0, 0.0
         for k in range(n_batches):
             value, count = 0.0, 0.0
@@ -388,10 +390,8 @@ def intervals_within(blocks, first, n_batches, batch, fraction_tol, relative_tol
                     value += row[B_REST]
                 elif column == 2:
                     value += row[B_LOOSE]
-                elif column == 3:
-                    value += row[B_SPEED_SUM]
                 else:
-                    value += row[B_DEPTH_SUM]
+                    value += row[B_SPEED_SUM]
             value /= count
             total += value
             squares += value * value
