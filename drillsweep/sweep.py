@@ -543,7 +543,7 @@ class SweepSummary:
     kernel_seconds: float  # summed over workers
     label_counts: dict
     inferred_points: int = 0  # labelled by adaptive refinement without a run
-    computed_steps: int = 0  # time steps of the points computed
+    computed_steps: int | None = 0  # time steps of the points computed (None: not counted)
     workers: int | None = None  # local worker processes (None: a Dask cluster's)
     reruns: tuple = ()  # (name, SweepSummary) of each rerun of the label check
 
@@ -557,7 +557,8 @@ class SweepSummary:
     def _cost(self) -> str:
         share = self.kernel_share
         kernel = f", {share:.0%} of the workers' time in the kernel" if share is not None else ""
-        return f"{self.computed_steps:.3g} steps in {self.wall_seconds:.1f} s{kernel}"
+        steps = f"{self.computed_steps:.3g} steps in " if self.computed_steps is not None else ""
+        return f"{steps}{self.wall_seconds:.1f} s{kernel}"
 
     def __str__(self) -> str:
         counts = ", ".join(f"{name} {count}" for name, count in self.label_counts.items())
@@ -747,7 +748,8 @@ def execute(
         wall_seconds=time.perf_counter() - start,
         kernel_seconds=kernel_seconds,
         label_counts=label_counts(label_points(spec, saved)) if runs else {},
-        computed_steps=int(np.nansum(saved["metrics"][computed, M_STEPS])) if runs else 0,
+        # the stage's values count no steps: its runs are of several kinds and lengths
+        computed_steps=int(np.nansum(saved["metrics"][computed, M_STEPS])) if runs else None,
         workers=spec.n_jobs if spec.backend == "loky" else None,
     )
     return saved, summary
