@@ -156,7 +156,8 @@ def plot_map(
         stability_map[columns], stability_map[rows], values, shading="nearest", **options
     )
     if variable is not None:
-        ax.figure.colorbar(mesh, ax=ax, label=axis_label(stability_map[variable]), shrink=0.85)
+        bar = ax.figure.colorbar(mesh, ax=ax, shrink=0.85)
+        bar.set_label(axis_label(stability_map[variable]), fontsize=7)
     flagged = _flagged(stability_map, (rows, columns))
     two_d = min(stability_map.sizes[rows], stability_map.sizes[columns]) > 1
     for mask, hatch, _ in flagged:

@@ -25,13 +25,22 @@ def _publish(tmp_name: str, target: Path) -> None:
 
 
 def write_dataset(dataset: xr.Dataset, path: str | os.PathLike) -> Path:
-    """Write ``dataset`` to ``path`` via a temporary file in the same directory and a rename."""
+    """Write ``dataset`` to ``path`` via a temporary file in the same directory and a rename.
+
+    Every variable is deflated (NetCDF-4's zlib, level 4, lossless): a map with the stick
+    band's stage is NaN outside the band in most of its variables, and shrinks to a
+    fraction of its size; the values read back are the same to the bit."""
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     handle, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     os.close(handle)
+    encoding = {
+        name: {"zlib": True, "complevel": 4}
+        for name, variable in dataset.variables.items()
+        if variable.dtype.kind in "biuf"  # numbers; strings and times as they are
+    }
     try:
-        dataset.to_netcdf(tmp_name, engine="netcdf4")
+        dataset.to_netcdf(tmp_name, engine="netcdf4", encoding=encoding)
         _publish(tmp_name, target)
     except BaseException:
         Path(tmp_name).unlink(missing_ok=True)

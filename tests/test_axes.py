@@ -148,7 +148,7 @@ def test_no_two_jobs_of_a_multirun_write_one_map(tmp_path):
 
 def test_open_maps_stacks_the_two_models_along_model():
     # the improved law's own options are not settings of the original law: not dims
-    stacked = open_maps(str(PAPER / "fig5_[oi]*[ld].nc"))
+    stacked = open_maps([str(PAPER / "fig5_original.nc"), str(PAPER / "fig5_improve?.nc")])
     assert stacked.label.dims == ("model", "nu", "omega0")
     for model in ("original", "improved"):
         with xr.open_dataset(PAPER / f"fig5_{model}.nc") as alone:
