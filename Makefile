@@ -61,7 +61,7 @@ convergence: install ## maps of both models at dt .. dt/8 (60 x 60), compared pe
 	$(PY) -m drillsweep convergence
 	$(PY) -m drillsweep convergence --statistics --output results/convergence_statistics.json
 
-paper: install ## reproduce the paper into results/paper/ (Fig. 5 at 200 x 200: about 15 min)
+paper: install ## reproduce the paper into results/paper/ (Fig. 5 at 200 x 200, then with the stick band's stage: about 40 min)
 	$(PY) -m drillsweep -m +experiment=fig5 model=original,improved check.labels=all
 	$(PY) -m drillsweep -m +experiment=fig5_half_step model=original,improved check.labels=off output.run_dir=results/sweep/runs/check-half-step
 	$(PY) -m drillsweep -m +experiment=fig5_stick_band model=original,improved
