@@ -238,8 +238,9 @@ def statistical_determination(values: dict, threshold: float, require_convergenc
     An irregular cell is DETERMINED where its label from the intervals is decided at dt,
     the same at dt/2, the intervals of its stick, rest and off-bottom fractions and mean
     rotation speed at dt and dt/2 overlap (|m − m'| <= h + h'), and both long runs
-    converged (with ``require_convergence``); else UNDETERMINED, with the first reason
-    that applies (``REASONS``).
+    converged (with ``require_convergence``); else UNDETERMINED, with its reason: where
+    several apply, the first of long_run_failed, label_undecided,
+    label_changes_at_half_step, statistics_move_at_half_step, not_converged_at_cap.
     """
 
     def pair(name, suffix=""):
@@ -271,7 +272,7 @@ def statistical_determination(values: dict, threshold: float, require_convergenc
         ("label_undecided", ~decided),
         ("long_run_failed", failed),
     )
-    for name, where in checks:  # the last that applies is the first in REASONS' sense
+    for name, where in checks:  # a later entry overrides an earlier one
         reasons[where] = REASON_CODES[name]
     codes = np.where(reasons == REASON_CODES["none"], DETERMINED, UNDETERMINED).astype(np.int8)
     return codes, reasons, labels

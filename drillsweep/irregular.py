@@ -138,8 +138,11 @@ def long_run(simulator: Simulator, omega0: float, nu: float) -> dict:
         out[name], out[f"{name}_interval"] = mean, half
     for name in batch_means.SHARES:
         out[name] = float(np.mean(per_batch[name])) if per_batch[name].size else np.nan
+    # by the stop's rule, which tests no fewer than statistics_min_batches batches
+    enough = per_batch["stick_fraction"].size >= opts.statistics_min_batches
     out["converged"] = float(
-        batch_means.converged(
+        enough
+        and batch_means.converged(
             intervals, opts.statistics_fraction_tolerance, opts.statistics_relative_tolerance
         )
     )

@@ -277,7 +277,7 @@ def stick_band_numbers(stability_map) -> dict:
     ds = stability_map.transpose("nu", "omega0")
     label, flags, motion = ds.label.values, ds.determined.values, ds.motion.values
     reasons = ds.undetermined_reason.values
-    moving = label >= LABEL_CODES["stick_slip"]
+    moving = (label >= LABEL_CODES["stick_slip"]) & (label != LABEL_CODES["failed"])
     out = {}
     for name, mask in bands(stability_map).items():
         events = mask & moving

@@ -381,20 +381,39 @@ def test_relabel_takes_the_decided_statistical_labels():
     assert list(stage.relabel(window)) == [STICK_SLIP, STICK_SLIP, STICK_SLIP, OSCILLATING]
 
 
-def test_convergence_of_a_stage_map_against_itself(band_map):
-    """``convergence.compare_statistics`` of a map against itself: no label changes, and
-    every compared irregular cell's fractions agree (its long run at dt/2 is compared
-    with its own at dt/2)."""
+def test_convergence_of_stage_maps_counts_what_changes(band_map):
+    """``convergence.compare_statistics`` on two maps made from the stage map: every cell
+    of the band irregular and determined, stick-slip with the same statistics at dt, dt/2
+    and dt/4, but for one cell whose label the fine map changes and another whose long run
+    at dt/4 (the fine map's second) sticks no more. Exactly those are counted."""
     from drillsweep.convergence import compare_statistics
 
     ds, _, _ = band_map
-    report = compare_statistics(ds, ds)["omega0 < 2"]
-    assert report["determined"] > 0 and report["determined_changed"] == 0
-    # a determined irregular cell's dt/2 run agrees with its dt run by the rule itself
-    assert report["irregular_compared_at_quarter_step"] == report["determined_irregular"]
-    if report["determined_irregular"]:
-        assert report["irregular_changed_at_quarter_step"] == 0
-        assert report["fractions_agree_at_quarter_step"] == 1.0
+    coarse = ds.transpose("nu", "omega0").copy(deep=True)
+    band = (coarse.omega0 < 2).broadcast_like(coarse.label).values
+    coarse["motion"][:] = np.where(band, IRREGULAR, PERIODIC)
+    coarse["determined"][:] = 1
+    coarse["label"][:] = np.where(band, STICK_SLIP, OSCILLATING)
+    values = {"stick_fraction": (0.3, 0.02), "rest_fraction": (0.5, 0.02),
+              "off_bottom_fraction": (0.0, 0.0)}  # fmt: skip
+    for name, (mean, half) in values.items():
+        for suffix in ("", "_half_step"):
+            coarse[f"long_run_{name}{suffix}"][:] = mean
+            coarse[f"long_run_{name}_interval{suffix}"][:] = half
+    fine = coarse.copy(deep=True)
+    (i, j), (k, m) = np.argwhere(band)[:2]
+    fine["label"][i, j] = OSCILLATING  # the first halving changes this cell's label
+    fine["long_run_stick_fraction_half_step"][k, m] = 0.0  # at dt/4: no stick
+    fine["long_run_stick_fraction_interval_half_step"][k, m] = 0.0
+    report = compare_statistics(coarse, fine)["omega0 < 2"]
+    cells = int(band.sum())
+    assert report["determined"] == report["determined_irregular"] == cells
+    assert report["determined_changed"] == 1
+    assert report["irregular_compared_at_quarter_step"] == cells
+    assert report["irregular_changed_at_quarter_step"] == 1
+    assert report["fractions_agree_at_quarter_step"] == pytest.approx((cells - 1) / cells)
+    off_band = compare_statistics(coarse, fine)["linearly unstable"]
+    assert off_band["determined_irregular"] == 0 and off_band["determined_changed"] == 0
 
 
 @pytest.mark.parametrize("point", [CHAOTIC, LIMIT_CYCLE])

@@ -343,8 +343,8 @@ def settled(blocks, end, half, extrapolation, tol, fraction_tol):
 # ---- the statistics stop ----------------------------------------------------------------
 # A long run of an irregular motion (drillsweep/irregular.py) is cut into batches of
 # ``O_STATS_BATCH`` check intervals after a transient of ``O_STATS_SKIP``; the batch means
-# of its stick, rest and loss-of-contact fractions and of its mean rotation speed and depth
-# of cut are nearly independent draws once a batch outlasts the motion's correlation
+# of its stick, rest and loss-of-contact fractions and of its mean rotation speed are
+# nearly independent draws once a batch outlasts the motion's correlation
 # time, and their spread gives each long-run mean a confidence interval (batch means;
 # Flegal & Jones, Ann. Statist. 38, 2010). The run stops once every interval's half-width
 # is within its tolerance, with ``O_STATS_MIN`` batches at least, and (with a threshold
