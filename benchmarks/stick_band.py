@@ -19,6 +19,7 @@ import xarray as xr
 from report import cpu_times, steal_share, write_section
 
 from drillsweep.irregular import MOTION_NAMES
+from drillsweep.sweep import compute_host
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = ("original", "improved")
@@ -60,6 +61,7 @@ def run() -> dict:
         "motion_cells": motions,
         "stage_core_seconds_per_irregular_cell": (wall_stage - wall) * WORKERS / max(irregular, 1),
         "target_ratio": 1.5,
+        "compute_host": compute_host(),
     }
 
 
