@@ -189,19 +189,30 @@ def plot_fig5(maps: dict, path=None, driller_maps: dict | None = None):
 
     ``maps`` maps model names to Datasets; each model's linear stability boundary is
     drawn where its map carries ``linear_growth_rate``. ``driller_maps`` (model names to
-    maps of the weight-on-bit × rpm plane) adds a second row of the same panels.
+    maps of the weight-on-bit × rpm plane) adds a second row of the same panels, and,
+    where they carry it, a third of their stick-slip severity (``stick_slip_severity``).
     """
     rows = [maps] + ([driller_maps] if driller_maps else [])
+    severity = bool(driller_maps) and all("stick_slip_severity" in m for m in driller_maps.values())
     columns = max(len(row) for row in rows) + 1
     fig, axes = plt.subplots(
-        len(rows),
+        len(rows) + severity,
         columns,
-        figsize=(5.2 * columns, 4.4 * len(rows)),
+        figsize=(5.2 * columns, 4.4 * (len(rows) + severity)),
         constrained_layout=True,
         squeeze=False,
     )
-    for ax_row, row in zip(axes, rows, strict=True):
+    for ax_row, row in zip(axes, rows, strict=False):
         _plane_row(ax_row, row)
+    if severity:
+        for ax in axes[-1][len(driller_maps) :]:
+            ax.set_visible(False)
+        for ax, (model, stability_map) in zip(axes[-1], driller_maps.items(), strict=False):
+            plot_map(
+                stability_map, ax, variable="stick_slip_severity", cmap="cividis",
+                limits=(0.0, 2.0),  # above 1 the bit stops: the stick band's 2-15 saturate
+                title=f"{model}: stick-slip severity (window)",
+            )  # fmt: skip
     if path is not None:
         fig.savefig(Path(path).with_suffix(".png"), dpi=130, metadata={"Software": None})
         fig.savefig(

@@ -61,6 +61,16 @@ def test_the_drillers_plane_holds_table2_with_the_labels_of_the_omega0_nu_plane(
         label, _ = simulate_point(centre["omega0"], centre["nu"], model, duration=30, window=10)
         names = ds.label.attrs["flag_meanings"].split()
         assert names[int(cell.label)] == label, (omega0, nu, float(cell.omega0), float(cell.nu))
+    # the driller's plane's stick-slip severity, a row of its own in the Fig. 5 figure
+    from drillsweep.plots import plot_fig5
+
+    assert ds.stick_slip_severity.attrs["units"] == "1"
+    fig = plot_fig5({model: ds}, None, {model: ds})
+    severity = fig.axes[2 * 2 + 0]  # third row, first panel (two columns a row)
+    assert "severity" in severity.get_title()
+    drawn = severity.collections[0].get_array()
+    shown = np.ma.masked_invalid(ds.stick_slip_severity.values).ravel()
+    assert np.ma.allequal(drawn.ravel(), shown)
 
 
 def test_a_grid_below_the_wear_flats_weight_is_refused(composer):
