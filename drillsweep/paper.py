@@ -323,27 +323,32 @@ def long_run_check(stability_map, cells: int = 20, duration: float = 2000.0, see
     """The map's long-run fractions against runs of ``duration`` seconds, at ``cells``
     determined irregular cells drawn at random (named in no issue: a fixed seed): the same
     settings (the map's run is the start of that one), and the kick changed by 1e-6
-    relatively (a trajectory of its own after some 20 s). Returns, per comparison, the
-    largest difference of each fraction and the share of cells within 0.05."""
+    relatively (a trajectory of its own after some 20 s). The settings are the map's own
+    (its ``config_yaml``). Returns, per comparison, the largest difference of each
+    fraction and the share of cells within 0.05."""
     import dataclasses
 
+    from omegaconf import OmegaConf
+
     from .checks import DETERMINED
-    from .irregular import IRREGULAR, StatisticsOptions, long_run, long_run_options
-    from .laws import make_law
-    from .solver import Simulator, SolverOptions
+    from .irregular import IRREGULAR, long_run, long_run_options
+    from .solver import Simulator
+    from .sweep import sweep_spec
 
     ds = stability_map.transpose("nu", "omega0")
     picked = (ds.motion.values == IRREGULAR) & (ds.determined.values == DETERMINED)
     where = np.argwhere(picked)
     rng = np.random.default_rng(seed)
     where = where[rng.choice(len(where), min(cells, len(where)), replace=False)]
-    law = make_law(ds.attrs["model"])
-    base = long_run_options(SolverOptions(), StatisticsOptions(cap=duration))
-    base = dataclasses.replace(base, statistics_stop=False)
+    spec = sweep_spec(OmegaConf.create(stability_map.attrs["config_yaml"]))
+    physics = spec.physics
+    statistics = dataclasses.replace(spec.statistics, cap=duration)
+    base = dataclasses.replace(long_run_options(physics.solver, statistics), statistics_stop=False)
     names = ("stick_fraction", "rest_fraction", "off_bottom_fraction")
     out = {}
     for tag, kick in (("same_settings", base.kick), ("kick_changed_1e-6", base.kick * (1 + 1e-6))):
-        simulator = Simulator(law=law, options=dataclasses.replace(base, kick=kick))
+        options = dataclasses.replace(base, kick=kick)
+        simulator = Simulator(physics.drillstring, physics.law, options)
         differences = []
         for i, j in where:
             cell = ds.isel(nu=i, omega0=j)
