@@ -768,6 +768,16 @@ def _prepare_run_dir(spec: SweepSpec) -> None:
     (spec.run_dir / "config.yaml").write_text(spec.config_yaml)
 
 
+def _phase(spec: SweepSpec) -> str:
+    """What a run of tiles is, for its progress bar: the sweep's first runs, a rerun of
+    the label check (tiles under run_dir/check-*), or the stick band's stage."""
+    if spec.stage:
+        return "stick band"
+    if spec.run_root.name.startswith("check-"):
+        return f"label check, {spec.run_root.name.removeprefix('check-').replace('-', ' ')}"
+    return "sweep"
+
+
 def _run_tiles(spec: SweepSpec, todo, saved: dict, task, on_tile, *, total: int, initial: int):
     """Run the points ``todo`` in tiles, saving each tile and merging it into ``saved``
     as it returns; (tiles computed, seconds in the kernel summed over the workers).
@@ -781,7 +791,7 @@ def _run_tiles(spec: SweepSpec, todo, saved: dict, task, on_tile, *, total: int,
         total=total,
         initial=initial,
         unit="pt",
-        desc=f"{spec.physics.law.model} sweep",
+        desc=f"{spec.physics.law.model} {_phase(spec)}",
         disable=not spec.progress,
         smoothing=0.1,
     )
