@@ -226,6 +226,7 @@ REASONS = (
     "statistics_move_at_half_step",  # a fraction's intervals at dt and dt/2 do not overlap
     "not_converged_at_cap",
     "long_run_failed",
+    "label_undecided_at_half_step",  # decided at dt (the map's label), not at dt/2
 )
 REASON_CODES = {name: k for k, name in enumerate(REASONS)}
 COMPARED = ("stick_fraction", "rest_fraction", "off_bottom_fraction", "rotation_speed_mean")
@@ -235,12 +236,13 @@ def statistical_determination(values: dict, threshold: float, require_convergenc
     """(determined codes, reason codes) (P,) int8 of irregular cells from their long runs.
 
     ``values`` maps the stage's field names (``irregular.STAGE_FIELDS``) to arrays (P,).
-    An irregular cell is DETERMINED where its label from the intervals is decided at dt,
-    the same at dt/2, the intervals of its stick, rest and off-bottom fractions and mean
-    rotation speed at dt and dt/2 overlap (|m − m'| <= h + h'), and both long runs
-    converged (with ``require_convergence``); else UNDETERMINED, with its reason: where
-    several apply, the first of long_run_failed, label_undecided,
-    label_changes_at_half_step, statistics_move_at_half_step, not_converged_at_cap.
+    An irregular cell is DETERMINED where its label from the intervals is decided at dt
+    and at dt/2, the same at both, the intervals of its stick, rest and off-bottom
+    fractions and mean rotation speed at dt and dt/2 overlap (|m − m'| <= h + h'), and
+    both long runs converged (with ``require_convergence``); else UNDETERMINED, with its
+    reason: where several apply, the first of long_run_failed, label_undecided (at dt),
+    label_undecided_at_half_step, label_changes_at_half_step,
+    statistics_move_at_half_step, not_converged_at_cap.
     """
 
     def pair(name, suffix=""):
@@ -252,7 +254,7 @@ def statistical_determination(values: dict, threshold: float, require_convergenc
     labels, decided = statistical_labels(
         pair("stick_fraction"), pair("off_bottom_fraction"), threshold
     )
-    labels_half, _ = statistical_labels(
+    labels_half, decided_half = statistical_labels(
         pair("stick_fraction", "_half_step"), pair("off_bottom_fraction", "_half_step"), threshold
     )
     overlap = np.ones(shape, bool)
@@ -269,6 +271,7 @@ def statistical_determination(values: dict, threshold: float, require_convergenc
         ("not_converged_at_cap", ~converged if require_convergence else np.zeros(shape, bool)),
         ("statistics_move_at_half_step", ~overlap),
         ("label_changes_at_half_step", labels != labels_half),
+        ("label_undecided_at_half_step", ~decided_half),
         ("label_undecided", ~decided),
         ("long_run_failed", failed),
     )

@@ -254,6 +254,8 @@ def _values(**changes):
         ({"stick_fraction_half_step": 0.37}, "none"),  # the intervals still overlap
         ({"converged_half_step": 0.0}, "not_converged_at_cap"),
         ({"stick_fraction": 0.02, "stick_fraction_interval": 0.015}, "label_undecided"),
+        ({"stick_fraction_half_step": 0.02, "stick_fraction_interval_half_step": 0.015},
+         "label_undecided_at_half_step"),  # decided at dt, not at dt/2
         (
             {"off_bottom_fraction_half_step": 0.004,
              "off_bottom_fraction_interval_half_step": 0.001,
