@@ -267,8 +267,9 @@ def _long_run_variables(spec, field) -> dict:
             field(f"converged{suffix}"),
             {
                 "units": "1",
-                "long_name": f"1 where the long run's intervals{words} reached the tolerances "
-                "before the cap (solver.statistics_*), 0 where not",
+                "long_name": f"1 where the long run's intervals{words} of the fractions and "
+                "the mean bit speed are within the tolerances (solver.statistics_*), at its "
+                "stop or at the cap, 0 where not",
             },
         )
         data[f"long_run_time{suffix}"] = (
