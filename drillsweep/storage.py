@@ -10,6 +10,7 @@ import hashlib
 import os
 import tempfile
 import warnings
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -206,19 +207,55 @@ def save_tile(
     return target
 
 
-def load_tiles(run_dir: Path, fingerprint: str, n_points: int, n_metrics: int) -> dict:
+@dataclass(frozen=True)
+class TileResult:
+    """One finished tile, as a worker hands it back: the flat ``indices`` of its points in
+    the grid, their kernel ``statuses`` (int8) and values (``metrics``, (n, n_values)),
+    the ``seconds`` spent in the compiled kernel and the worker's compute ``host``."""
+
+    indices: np.ndarray
+    statuses: np.ndarray
+    metrics: np.ndarray
+    seconds: float = 0.0
+    host: str = UNKNOWN_HOST
+
+
+@dataclass
+class SweepResults:
+    """The results of a sweep's points over its flattened grid, as the saved tiles hold
+    them: ``statuses`` (int8, -1 where none is done), ``metrics`` (float64, (P, n_values),
+    NaN where none is done), ``done`` (bool) and ``hosts`` (str: the compute host of each
+    point's tile, ``""`` where none is done)."""
+
+    statuses: np.ndarray
+    metrics: np.ndarray
+    done: np.ndarray
+    hosts: np.ndarray
+
+    @classmethod
+    def empty(cls, n_points: int, n_values: int) -> "SweepResults":
+        return cls(
+            statuses=np.full(n_points, -1, dtype=np.int8),
+            metrics=np.full((n_points, n_values), np.nan),
+            done=np.zeros(n_points, dtype=bool),
+            hosts=np.full(n_points, "", dtype=object),
+        )
+
+    def merge(self, tile: TileResult) -> None:
+        """Take a tile's points in (in place)."""
+        self.statuses[tile.indices] = tile.statuses
+        self.metrics[tile.indices] = tile.metrics
+        self.done[tile.indices] = True
+        self.hosts[tile.indices] = tile.host
+
+
+def load_tiles(run_dir: Path, fingerprint: str, n_points: int, n_metrics: int) -> SweepResults:
     """Merge every valid saved tile of ``run_dir``; a damaged or foreign tile is set aside.
 
-    Returns arrays ``statuses`` (int8), ``metrics`` (float64,
-    (n_points, n_metrics)), ``done`` (bool) and ``hosts`` (str: the compute host of
-    each point's tile, ``""`` where none is done) over the flattened grid.
+    Returns the ``SweepResults`` of the flattened grid of ``n_points``, ``n_metrics``
+    values per point.
     """
-    merged = {
-        "statuses": np.full(n_points, -1, dtype=np.int8),
-        "metrics": np.full((n_points, n_metrics), np.nan),
-        "done": np.zeros(n_points, dtype=bool),
-        "hosts": np.full(n_points, "", dtype=object),
-    }
+    merged = SweepResults.empty(n_points, n_metrics)
     for path in sorted(Path(run_dir).glob("tile-*.npz")):
         problem = None
         try:
@@ -249,9 +286,5 @@ def load_tiles(run_dir: Path, fingerprint: str, n_points: int, n_metrics: int) -
                 f"tile {path.name} set aside as {quarantine.name}: {problem}", stacklevel=2
             )
             continue
-        idx = arrays["indices"]
-        merged["statuses"][idx] = arrays["statuses"]
-        merged["metrics"][idx] = arrays["metrics"]
-        merged["done"][idx] = True
-        merged["hosts"][idx] = UNKNOWN_HOST if host is None else host
+        merged.merge(TileResult(**arrays, host=UNKNOWN_HOST if host is None else host))
     return merged

@@ -190,3 +190,49 @@ def test_the_length_check_counts_nested_functions_and_methods(tmp_path):
     found = {entry.split()[1]: entry for entry in _long_functions(tmp_path)}
     assert set(found) == {"method", "inner", "outer"}
     assert found["method"].endswith("(101 lines)") and found["outer"].endswith("(102 lines)")
+
+
+# ---- the sweep package: one module a stage, in the order its docstring states ---------
+
+SWEEP = PACKAGE / "sweep"
+MAX_SWEEP_MODULE_LINES = 300
+MAX_SWEEP_FUNCTION_LINES = 80
+
+
+def _upward_imports(graph: dict[str, set[str]], order: tuple[str, ...]) -> list[str]:
+    """Every import of one stage of ``drillsweep.sweep`` from the same or a later stage
+    of ``order``, as "importer -> imported"."""
+    rank = {f"drillsweep.sweep.{name}": k for k, name in enumerate(order)}
+    return sorted(
+        f"{module} -> {target}"
+        for module, targets in graph.items()
+        if module in rank
+        for target in targets
+        if target in rank and rank[target] >= rank[module]
+    )
+
+
+def test_the_sweep_stages_import_only_downwards():
+    from drillsweep.sweep import STAGES
+
+    modules = {p.stem for p in SWEEP.glob("*.py")} - {"__init__"}
+    assert set(STAGES) == modules  # every module is a stage of the stated order
+    assert _upward_imports(import_graph(), STAGES) == []
+
+
+def test_the_stage_order_check_finds_an_import_upwards():
+    from drillsweep.sweep import STAGES
+
+    graph = import_graph()
+    graph["drillsweep.sweep.plan"] = graph["drillsweep.sweep.plan"] | {"drillsweep.sweep.runner"}
+    assert _upward_imports(graph, STAGES) == ["drillsweep.sweep.plan -> drillsweep.sweep.runner"]
+
+
+def test_the_sweep_modules_and_functions_are_short():
+    long_modules = [
+        p.name
+        for p in SWEEP.glob("*.py")
+        if len(p.read_text().splitlines()) > MAX_SWEEP_MODULE_LINES
+    ]
+    assert long_modules == []
+    assert _long_functions(SWEEP, MAX_SWEEP_FUNCTION_LINES) == []

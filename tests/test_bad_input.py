@@ -128,14 +128,14 @@ def test_whatever_answers_at_a_dask_address_but_a_scheduler_is_refused(monkeypat
     # length and raised a MemoryError ("Unable to allocate 3.07 EiB")
     import dask.distributed
 
-    from drillsweep.sweep import _connect
+    from drillsweep.sweep.executors import connect
 
     def garbage(*args, **kwargs):
         raise MemoryError("Unable to allocate 3.07 EiB")
 
     monkeypatch.setattr(dask.distributed, "Client", garbage)
     with pytest.raises(ParameterError, match="parallel.address.*MemoryError"):
-        _connect("tcp://192.0.2.1:8786")
+        connect("tcp://192.0.2.1:8786")
 
 
 def test_plot_refuses_two_maps_of_one_model(tmp_path, serial_map):

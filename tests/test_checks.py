@@ -6,7 +6,7 @@ from conftest import FAST
 
 from drillsweep import ParameterError
 from drillsweep.checks import DETERMINED, PRESUMED, UNDETERMINED, candidates, determination
-from drillsweep.maps import label_points
+from drillsweep.sweep import label_points
 from drillsweep.outputs import METRIC_INDEX, N_METRICS
 from drillsweep.storage import load_tiles
 from drillsweep.sweep import check_specs, execute, run, sweep_map, sweep_spec
@@ -117,16 +117,16 @@ def test_the_half_step_rerun_takes_only_the_cells_the_kicked_rerun_leaves_determ
 
     def codes_of(reruns):
         first = tiles(spec)
-        metrics = [saved["metrics"] for _, saved in reruns]
+        metrics = [saved.metrics for _, saved in reruns]
         labels = [label_points(of, saved) for of, saved in reruns]
         every = np.arange(spec.n_points)
-        return determination(label_points(spec, first), labels, every, first["metrics"], metrics)
+        return determination(label_points(spec, first), labels, every, first.metrics, metrics)
 
     kick = tiles(kicked)
-    assert kick["done"].all()
+    assert kick.done.all()
     by_kick = codes_of([(kicked, kick)])
     assert (by_kick == UNDETERMINED).sum() > 0  # cells the half step is spared ...
-    np.testing.assert_array_equal(tiles(half_step)["done"], by_kick == DETERMINED)
+    np.testing.assert_array_equal(tiles(half_step).done, by_kick == DETERMINED)
     # ... whose reruns at dt/2, run now, change no code: the map's are those of both
     # reruns of every cell
     every_half, _ = execute(half_step)
@@ -139,10 +139,10 @@ def test_the_half_step_rerun_takes_only_the_cells_the_kicked_rerun_leaves_determ
     assert [name for name, _ in summary.reruns] == ["kick changed", "dt/2"]
     (_, by_kicked), (_, by_half) = summary.reruns
     assert by_kicked.computed_points == spec.n_points
-    assert by_kicked.computed_steps == kick["metrics"][:, steps].sum()
+    assert by_kicked.computed_steps == kick.metrics[:, steps].sum()
     assert by_half.computed_points == (by_kick == DETERMINED).sum()
     halved = by_kick == DETERMINED
-    assert by_half.computed_steps == every_half["metrics"][halved, steps].sum()
+    assert by_half.computed_steps == every_half.metrics[halved, steps].sum()
     assert f"label check, dt/2: {by_half.computed_points} points computed" in str(summary)
     assert 0.0 < summary.kernel_share <= 1.0
 

@@ -189,15 +189,19 @@ def test_the_stationary_delay_is_one_function():
 
 
 def test_the_settings_that_are_not_physics_are_one_list():
-    assert sweep.NOT_PHYSICS is storage.NOT_PHYSICS
+    from drillsweep.sweep import rundir
+
+    assert rundir.NOT_PHYSICS is storage.NOT_PHYSICS
 
 
 def test_the_sweep_fingerprints_with_the_one_numerics_digest():
     from drillsweep.numerics import cache
 
-    assert sweep.NUMERICS_DIGEST == cache.PACKAGE_DIGEST
-    assert not hasattr(sweep, "NUMERICS_SOURCES") and not hasattr(sweep, "numerics_digest")
+    from drillsweep.sweep import physics
+
+    assert physics.NUMERICS_DIGEST == cache.PACKAGE_DIGEST
+    assert not hasattr(physics, "NUMERICS_SOURCES") and not hasattr(physics, "numerics_digest")
     # labels are decided from the stored metrics when a map is built: a change of a rule
     # relabels saved tiles, so the rules are no part of the digest
-    package = Path(sweep.__file__).resolve().parent
+    package = Path(storage.__file__).resolve().parent
     assert (package / "labels.py").resolve() not in {p.resolve() for p in cache.DIGESTED_FILES}

@@ -23,7 +23,7 @@ from drillsweep import ParameterError
 from drillsweep import storage as storage_module
 from drillsweep.config import CONFIG_DIR
 from drillsweep.labels import LABEL_CODES
-from drillsweep.maps import build_map
+from drillsweep.sweep import build_map
 from drillsweep.sweep import SweepError, execute, plan_tiles, run, run_tile, sweep_spec
 
 
@@ -160,7 +160,7 @@ def test_a_worker_killed_mid_tile_has_its_tile_retried(tmp_path, reference):
     with pytest.warns(UserWarning, match="worker died"):
         merged, summary = execute(spec, task=SuicidalTask(tmp_path / "flag"))
     assert (tmp_path / "flag").exists()
-    assert merged["done"].all()
+    assert merged.done.all()
     # no point lost, none duplicated: the tiles on disk partition the grid
     indices = np.concatenate([np.load(p)["indices"] for p in _tiles(tmp_path)])
     assert sorted(indices.tolist()) == list(range(spec.n_points))
@@ -196,11 +196,11 @@ def test_a_killed_worker_costs_its_own_tile_only(tmp_path, reference):
     counts = {int(tile[0]): computed.count(int(tile[0])) for tile in tiles}
     assert counts[victim] == 2
     assert all(count == 1 for first, count in counts.items() if first != victim), counts
-    assert merged["done"].all() and summary.computed_tiles == len(tiles)
+    assert merged.done.all() and summary.computed_tiles == len(tiles)
 
 
 def test_a_worker_that_died_while_idle_is_replaced_before_the_next_sweep(tmp_path, reference):
-    from drillsweep import executors
+    from drillsweep.sweep import executors
 
     execute(sweep_spec(_cfg(tmp_path / "first", "parallel.n_jobs=2")))
     for worker in executors._WORKERS:  # both idle now, kept for the next sweep
@@ -208,7 +208,7 @@ def test_a_worker_that_died_while_idle_is_replaced_before_the_next_sweep(tmp_pat
             os.kill(pid, signal.SIGKILL)
     time.sleep(0.5)
     merged, _ = execute(sweep_spec(_cfg(tmp_path / "second", "parallel.n_jobs=2")))
-    assert merged["done"].all()
+    assert merged.done.all()
 
 
 @pytest.mark.slow  # three sweeps from the command line (about 1 min)
@@ -273,10 +273,10 @@ def test_a_resume_with_other_settings_does_not_mix_and_says_what_differs(tmp_pat
 
 
 def test_a_rerun_after_a_change_of_the_numerics_code_says_so(tmp_path, monkeypatch):
-    from drillsweep import sweep
+    from drillsweep.sweep import physics
 
     run(_cfg(tmp_path, "parallel.n_jobs=1"))
-    monkeypatch.setattr(sweep, "NUMERICS_DIGEST", "another version of the kernel")
+    monkeypatch.setattr(physics, "NUMERICS_DIGEST", "another version of the kernel")
     with pytest.warns(UserWarning, match="another version of the numerics code"):
         _, summary, _ = run(_cfg(tmp_path, "parallel.n_jobs=1"))
     assert summary.reused_points == 0
@@ -308,12 +308,12 @@ def test_a_full_disk_stops_with_a_clear_error_and_loses_nothing(tmp_path, refere
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
         return real_save(*args, **kwargs)
 
-    monkeypatch.setattr("drillsweep.sweep.save_tile", save_until_full)
+    monkeypatch.setattr("drillsweep.sweep.runner.save_tile", save_until_full)
     with pytest.raises(SweepError, match="No space left on device.*run the same command"):
         run(cfg)
     assert len(_tiles(tmp_path)) == 2
     assert not [p for p in tmp_path.rglob("*") if p.name.endswith(".tmp")]
-    monkeypatch.setattr("drillsweep.sweep.save_tile", real_save)
+    monkeypatch.setattr("drillsweep.sweep.runner.save_tile", real_save)
     stability_map, summary, _ = run(cfg)
     assert summary.reused_points > 0
     xr.testing.assert_equal(stability_map, reference)
@@ -326,30 +326,30 @@ class OtherHostTask:
     """``run_tile`` in a worker whose ``compute_host`` names another machine."""
 
     def __call__(self, physics, omega0, nu, indices):
-        from drillsweep import sweep
+        from drillsweep.sweep import tasks
 
-        real = sweep.compute_host
-        sweep.compute_host = lambda: OTHER_HOST  # in this worker process only
+        real = tasks.compute_host
+        tasks.compute_host = lambda: OTHER_HOST  # in this worker process only
         try:
             return run_tile(physics, omega0, nu, indices)
         finally:
-            sweep.compute_host = real
+            tasks.compute_host = real
 
 
 def test_the_map_names_the_processor_and_compiler_of_its_tiles(reference):
     import llvmlite
     import llvmlite.binding
 
-    from drillsweep import sweep
+    from drillsweep.sweep import tasks
 
-    assert reference.attrs["compute_hosts"] == sweep.compute_host()  # one kind of host
+    assert reference.attrs["compute_hosts"] == tasks.compute_host()  # one kind of host
     if "NUMBA_CPU_NAME" not in os.environ:
         assert reference.attrs["compute_hosts"].startswith(llvmlite.binding.get_host_cpu_name())
     assert f"llvmlite {llvmlite.__version__}" in reference.attrs["compute_hosts"]
 
 
 def test_tiles_from_another_processor_are_reused_and_the_map_lists_both(tmp_path, reference):
-    from drillsweep import sweep
+    from drillsweep.sweep import tasks
 
     cfg = _cfg(tmp_path, "parallel.n_jobs=2", "parallel.tile_size=4")
     run(cfg)
@@ -362,9 +362,9 @@ def test_tiles_from_another_processor_are_reused_and_the_map_lists_both(tmp_path
     assert 0 < summary.reused_points < spec.n_points
     stability_map = build_map(spec, merged)
     hosts = stability_map.attrs["compute_hosts"].split("; ")
-    assert sorted(hosts) == sorted([sweep.compute_host(), OTHER_HOST])
+    assert sorted(hosts) == sorted([tasks.compute_host(), OTHER_HOST])
     stored = {str(np.load(p)["host"]) for p in _tiles(tmp_path)}
-    assert stored == {sweep.compute_host(), OTHER_HOST}
+    assert stored == {tasks.compute_host(), OTHER_HOST}
     xr.testing.assert_equal(stability_map, reference)
 
 
@@ -394,8 +394,8 @@ def test_a_tile_without_a_host_is_valid_and_counts_as_unknown(tmp_path):
         host="somecpu",
     )  # fmt: skip
     merged = storage_module.load_tiles(tmp_path, "fp", 3, 3)
-    assert merged["done"].all()
-    assert list(merged["hosts"]) == ["unknown", "somecpu", "unknown"]
+    assert merged.done.all()
+    assert list(merged.hosts) == ["unknown", "somecpu", "unknown"]
     assert not list(tmp_path.glob("*.damaged"))
     # and the new tile keeps the arrays' checksum of the host-less format
     (new,) = [p for p in tmp_path.glob("tile-*.npz") if p.name != "tile-old.npz"]
@@ -412,7 +412,7 @@ def test_a_tile_whose_host_was_changed_is_set_aside(tmp_path):
     np.savez(path, **members)
     with pytest.warns(UserWarning, match="compute host does not match"):
         merged = storage_module.load_tiles(tmp_path, "fp", 1, 3)
-    assert not merged["done"].any()
+    assert not merged.done.any()
 
 
 @pytest.mark.parametrize("host", ["", "a; b", "a\0", " a"])

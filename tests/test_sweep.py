@@ -67,12 +67,12 @@ def test_default_grid_covers_table2_and_the_experiment_with_margin(composer):
 
 
 def test_run_directory_follows_the_numerics_code_and_stays_put_during_a_run(composer, monkeypatch):
-    from drillsweep import sweep
+    from drillsweep.sweep import physics
 
     spec = sweep_spec(composer())
     before = spec.run_dir
     # the code changes while the sweep runs (an edit, a checkout): its directory stays
-    monkeypatch.setattr(sweep, "NUMERICS_DIGEST", "edited")
+    monkeypatch.setattr(physics, "NUMERICS_DIGEST", "edited")
     assert spec.run_dir == before
     # a sweep started on the new code gets a directory of its own
     assert sweep_spec(composer()).run_dir != before

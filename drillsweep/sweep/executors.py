@@ -14,15 +14,24 @@ own tile only:
 - ``dask``: the tiles go through joblib's Dask backend to the client's cluster; its
   scheduler reruns the tile of a worker that died on another worker
   (``distributed.scheduler.allowed-failures`` times), the other workers' tiles carry on.
+  ``dask_client`` connects to the scheduler at ``parallel.address``, or starts a
+  local cluster.
+
+``terminate_as_interrupt()`` makes SIGTERM end the workers as Ctrl-C does.
 """
 
 import atexit
+import contextlib
+import signal
+import threading
 import warnings
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, wait
 
 from joblib.externals.loky import ProcessPoolExecutor
 from joblib.externals.loky.process_executor import BrokenProcessPool
+
+from ..validation import ParameterError
 
 
 class WorkersDied(RuntimeError):
@@ -155,3 +164,72 @@ def _dask(calls, client):
 
 def _keyed(k: int, function: Callable, arguments: tuple):
     return k, function(*arguments)
+
+
+DASK_CONNECT_SECONDS = 10  # how long to wait for a Dask scheduler before refusing it
+
+
+def connect(address: str):
+    """A Dask client of the scheduler at ``address``, or a ParameterError naming it."""
+    from dask.distributed import Client
+
+    try:
+        return Client(address, timeout=f"{DASK_CONNECT_SECONDS}s")
+    except Exception as error:  # noqa: BLE001 - whatever answers there, it is no scheduler
+        raise ParameterError(
+            "parallel.address",
+            address,
+            f"the address of a running Dask scheduler (none answered within "
+            f"{DASK_CONNECT_SECONDS} s: {type(error).__name__})",
+        ) from None
+
+
+@contextlib.contextmanager
+def dask_client(backend: str, address: str | None, n_jobs: int):
+    """The Dask client of a ``dask`` sweep: of the scheduler at ``address``, or of a
+    local cluster of ``n_jobs`` worker processes; None for another ``backend``."""
+    if backend != "dask":
+        yield None
+        return
+    import logging
+
+    from dask.distributed import Client, LocalCluster
+
+    # distributed's INFO lines (workers starting and stopping) bury the summary
+    logging.getLogger("distributed").setLevel(logging.WARNING)
+    if address:
+        client = connect(address)
+    else:
+        cluster = LocalCluster(
+            n_workers=n_jobs, threads_per_worker=1, processes=True, dashboard_address=None
+        )
+        client = Client(cluster)
+    try:
+        yield client
+    finally:
+        client.close()
+        if not address:
+            cluster.close()
+
+
+@contextlib.contextmanager
+def terminate_as_interrupt():
+    """Turn SIGTERM into KeyboardInterrupt, so that every cleanup runs as on Ctrl-C.
+
+    A process killed by SIGTERM's default action runs no exit hooks: loky's workers
+    would outlive it (idle, holding its stdout and stderr) and a map being written
+    would leave its temporary file. The command line holds this for its whole run,
+    ``execute`` for the part that has workers.
+    """
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
