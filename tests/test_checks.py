@@ -6,10 +6,9 @@ from conftest import FAST
 
 from drillsweep import ParameterError
 from drillsweep.checks import DETERMINED, PRESUMED, UNDETERMINED, candidates, determination
-from drillsweep.sweep import label_points
 from drillsweep.outputs import METRIC_INDEX, N_METRICS
 from drillsweep.storage import load_tiles
-from drillsweep.sweep import check_specs, execute, run, sweep_map, sweep_spec
+from drillsweep.sweep import check_specs, execute, label_points, run, sweep_map, sweep_spec
 
 # a strip across the stick band and the stationary boundary of the original model
 GRID = ("grid.omega0_min=0.5", "grid.omega0_max=6.5", "grid.n_omega0=13",

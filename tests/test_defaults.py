@@ -196,7 +196,6 @@ def test_the_settings_that_are_not_physics_are_one_list():
 
 def test_the_sweep_fingerprints_with_the_one_numerics_digest():
     from drillsweep.numerics import cache
-
     from drillsweep.sweep import physics
 
     assert physics.NUMERICS_DIGEST == cache.PACKAGE_DIGEST

@@ -23,8 +23,7 @@ from drillsweep import ParameterError
 from drillsweep import storage as storage_module
 from drillsweep.config import CONFIG_DIR
 from drillsweep.labels import LABEL_CODES
-from drillsweep.sweep import build_map
-from drillsweep.sweep import SweepError, execute, plan_tiles, run, run_tile, sweep_spec
+from drillsweep.sweep import SweepError, build_map, execute, plan_tiles, run, run_tile, sweep_spec
 
 
 def _cfg(tmp_path, *overrides, name="m"):
