@@ -165,16 +165,22 @@ def combinations(axes: tuple[Axis, ...]) -> list[dict]:
     ]
 
 
-def plane_points(rows: Axis, columns: Axis, drillstring: DrillString, law, where="") -> tuple:
-    """(ω0, ν) of every point of the plane, flat in C order over (rows, columns);
-    ``where`` names the slice in an error (its axes' values)."""
+def plane_points(
+    rows: Axis, columns: Axis, drillstring: DrillString, law, where="", cells=None
+) -> tuple:
+    """(ω0, ν) of the plane's points at the flat indices ``cells`` in C order over (rows,
+    columns), of every point where None; ``where`` names the slice in an error (its
+    axes' values)."""
     from .plane import check_plane_point, to_dimensionless
 
-    row_values, column_values = np.meshgrid(rows.values, columns.values, indexing="ij")
+    if cells is None:
+        cells = np.arange(rows.size * columns.size)
+    row_values = rows.values[cells // columns.size]
+    column_values = columns.values[cells % columns.size]
     if columns.name == "omega0":
-        return check_plane_point(column_values.ravel(), row_values.ravel())
-    weight = row_values.ravel() * KN
-    rotation_speed = column_values.ravel() * RPM
+        return check_plane_point(column_values, row_values)
+    weight = row_values * KN
+    rotation_speed = column_values * RPM
     if weight.min() <= wear_flats(drillstring).weight:
         raise ParameterError(
             "grid.weight_on_bit_min",

@@ -7,9 +7,9 @@ those above it in this list (``tests/test_architecture.py`` holds them to it):
 
 - ``physics``: drill string, law and solver of a slice, and their fingerprint;
 - ``spec``: ``SweepSpec``, the validated sweep;
+- ``plan``: the points dealt into tiles, and the memory the grid needs;
 - ``configure``: configuration → ``SweepSpec``, every setting and the whole sweep
-  checked before any work;
-- ``plan``: the points dealt into tiles;
+  (its points, its buffers, its results and map) checked before any work;
 - ``tasks``: what a worker runs on a tile, handed back as a ``storage.TileResult``;
 - ``executors``: where tiles run (loky's process pools, or Dask through joblib), and
   SIGTERM as an interrupt;
@@ -45,8 +45,8 @@ from .tasks import compute_host, prepare_kernel, run_tile
 STAGES = (
     "physics",
     "spec",
-    "configure",
     "plan",
+    "configure",
     "tasks",
     "executors",
     "summary",

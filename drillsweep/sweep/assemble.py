@@ -191,10 +191,14 @@ def _provenance(spec: SweepSpec, merged: SweepResults) -> dict:
 def _plane_coordinates(spec: SweepSpec) -> dict:
     """The other plane's coordinates of every point: Ω0 and V0 of the ω0–ν plane, ω0
     and ν of the driller's; over the plane's dims, or all dims where the slices differ."""
-    omega0, nu = (values.reshape(spec.shape) for values in spec.flat_points())
+    per_slice = [spec.slice_points(k) for k in range(len(spec.slices))]
+    omega0, nu = (
+        np.concatenate(values).reshape(spec.shape) for values in zip(*per_slice, strict=True)
+    )
     if spec.in_omega0_nu:
         pairs = [
-            to_dimensional(*spec.slice_points(k), p.drillstring) for k, p in enumerate(spec.slices)
+            to_dimensional(*points, p.drillstring)
+            for points, p in zip(per_slice, spec.slices, strict=True)
         ]
         rotation_speed = np.concatenate([p[0] for p in pairs]).reshape(spec.shape)
         feed_velocity = np.concatenate([p[1] for p in pairs]).reshape(spec.shape)

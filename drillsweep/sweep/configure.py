@@ -6,6 +6,7 @@ import os
 import warnings
 from pathlib import Path
 
+import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from ..axes import parameter_axes, plane_axes
@@ -14,8 +15,10 @@ from ..config import check_settings, drillstring_from_config, section
 from ..irregular import StatisticsOptions
 from ..laws import make_law
 from ..solver import SolverOptions
+from ..solver import _physical_memory as physical_memory  # the workers' budget's too
 from ..validation import ParameterError, check_choice, check_integer, check_real
 from .physics import Physics
+from .plan import check_memory
 from .spec import SweepSpec
 
 BACKENDS = ("loky", "dask")
@@ -142,14 +145,27 @@ def sweep_spec(cfg: DictConfig) -> SweepSpec:
     return spec
 
 
+def _checked_points(spec: SweepSpec, index: int) -> tuple[np.ndarray, np.ndarray]:
+    """The points of slice ``index`` whose checks (``SolverOptions.check_point``) stand for
+    all of its plane: in the ω0–ν plane, whose checks look at each coordinate on its own,
+    every value of each axis paired with the first of the other (the first failing point
+    in C order is among them), else every point of the plane."""
+    if not spec.in_omega0_nu:
+        return spec.slice_points(index)
+    rows, columns = spec.plane
+    cells = np.concatenate([np.arange(columns.size), np.arange(rows.size) * columns.size])
+    return spec.slice_points(index, cells)
+
+
 def _check_slices(spec: SweepSpec, workers: int) -> None:
     """Every slice's physics and points valid, its buffers within memory, before any work."""
     solvers = {}
     for index, physics in enumerate(spec.slices):
-        omega0, nu = spec.slice_points(index)
+        omega0, nu = _checked_points(spec, index)
         physics.solver.check_point(omega0, nu, physics.drillstring)
         solvers[physics.solver] = None
-    for solver in solvers:
+    check_memory(spec, physical_memory())  # the grid's results and map, here
+    for solver in solvers:  # each worker's buffers
         solver.check_memory(workers)
         if spec.check != "off":  # the recheck at dt/2 keeps twice the buffers
             dataclasses.replace(solver, dt=solver.dt / 2).check_memory(workers)

@@ -44,7 +44,7 @@ def execute(
     spec: SweepSpec,
     *,
     on_tile: Callable[[int], None] | None = None,
-    task: Callable = run_tile,
+    task: Callable | None = None,
     only: np.ndarray | None = None,
     saved: SweepResults | None = None,
     n_values: int = N_METRICS,
@@ -62,6 +62,7 @@ def execute(
     """
 
     start = time.perf_counter()
+    task = task or run_tile  # looked up now: a test may stand in for the kernel
     prepare_run_dir(spec)
     if saved is None:
         saved = load_tiles(spec.run_dir, spec.fingerprint, spec.n_points, n_values)
@@ -112,7 +113,6 @@ def _run_tiles(spec: SweepSpec, todo, saved: SweepResults, task, on_tile, *, tot
     """
     from tqdm import tqdm
 
-    omega0, nu = spec.flat_points()
     bar = tqdm(
         total=total,
         initial=initial,
@@ -123,7 +123,7 @@ def _run_tiles(spec: SweepSpec, todo, saved: SweepResults, task, on_tile, *, tot
     )
     tiles = plan_slice_tiles(todo, spec.plane_size, spec.tile_size, spec.n_jobs)
     calls = [
-        (task, (spec.slices[tile[0] // spec.plane_size], omega0[tile], nu[tile], tile))
+        (task, (spec.slices[tile[0] // spec.plane_size], *spec.points(tile), tile))
         for tile in tiles
     ]
     computed_tiles = 0

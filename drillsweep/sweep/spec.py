@@ -110,22 +110,45 @@ class SweepSpec:
                      for values in combinations(self.axes))  # fmt: skip
 
     @functools.cached_property
-    def _points(self) -> tuple[np.ndarray, np.ndarray]:
-        points = [
-            plane_points(*self.plane, p.drillstring, p.law, _where(values))
-            for p, values in zip(self.slices, combinations(self.axes), strict=True)
-        ]
-        omega0, nu = zip(*points, strict=True)
-        return np.concatenate(omega0), np.concatenate(nu)
+    def _slice_values(self) -> tuple[dict, ...]:
+        return tuple(combinations(self.axes))
 
-    def slice_points(self, index: int) -> tuple[np.ndarray, np.ndarray]:
-        """(ω0, ν) of every point of slice ``index``, flat in C order over the plane."""
-        part = self.slice_part(index)
-        return self._points[0][part], self._points[1][part]
+    def slice_points(self, index: int, cells=None) -> tuple[np.ndarray, np.ndarray]:
+        """(ω0, ν) of slice ``index``'s points at the flat plane indices ``cells`` (every
+        point of its plane, in C order, where None), computed from the plane's axes."""
+        if not self.in_omega0_nu and cells is None:  # the law's inverse of eq. 10 per point
+            return self._driller_plane_points(index)
+        physics = self.slices[index]
+        where = _where(self._slice_values[index])
+        return plane_points(*self.plane, physics.drillstring, physics.law, where, cells)
 
-    def flat_points(self) -> tuple[np.ndarray, np.ndarray]:
-        """(ω0, ν) of every point of the sweep in C order over its dims."""
-        return self._points
+    def _driller_plane_points(self, index: int) -> tuple[np.ndarray, np.ndarray]:
+        if index not in self._driller_points:
+            physics = self.slices[index]
+            where = _where(self._slice_values[index])
+            points = plane_points(*self.plane, physics.drillstring, physics.law, where)
+            self._driller_points[index] = points
+        return self._driller_points[index]
+
+    @functools.cached_property
+    def _driller_points(self) -> dict:  # slice -> (ω0, ν), computed once each
+        return {}
+
+    def points(self, indices) -> tuple[np.ndarray, np.ndarray]:
+        """(ω0, ν) of the points at the flat ``indices`` of the sweep (in any order),
+        computed slice by slice for just those points: no array of every point is made."""
+        indices = np.asarray(indices, dtype=np.int64)
+        omega0, nu = np.empty(indices.size), np.empty(indices.size)
+        slice_of = indices // self.plane_size
+        for index in np.unique(slice_of):
+            chosen = slice_of == index
+            cells = indices[chosen] - index * self.plane_size
+            if self.in_omega0_nu:
+                omega0[chosen], nu[chosen] = self.slice_points(int(index), cells)
+            else:
+                every = self.slice_points(int(index))
+                omega0[chosen], nu[chosen] = every[0][cells], every[1][cells]
+        return omega0, nu
 
     @functools.cached_property
     def fingerprint(self) -> str:

@@ -60,10 +60,11 @@ def stick_band_stage(spec: SweepSpec, merged: SweepResults, labels, simulated=No
     options = spec.statistics
     if spec.check == "off" or not options.enabled:
         return None
-    omega0, _ = spec.flat_points()
     metrics = merged.metrics
     moving = ~np.isin(labels, (STATIONARY, FAILED)) & ~settled_by_first_run(metrics)
-    wanted = moving | ((omega0 < CHECKED_BAND) & (options.replicas > 0))
+    wanted = moving.copy()
+    if options.replicas > 0:  # every cell of the checked band
+        wanted |= spec.points(np.arange(spec.n_points))[0] < CHECKED_BAND
     if simulated is not None:
         moving, wanted = moving & simulated, wanted & simulated
     digest = hashlib.sha256(np.packbits(moving).tobytes() + labels.tobytes()).hexdigest()
