@@ -11,6 +11,7 @@ import pytest
 from conftest import FAST, outputs
 
 from drillsweep import ParameterError
+from drillsweep.config import compose_config
 from drillsweep.outputs import N_METRICS
 from drillsweep.storage import TileResult
 from drillsweep.sweep import plan, run, sweep_spec
@@ -26,8 +27,6 @@ def quiet_tile(physics, omega0, nu, indices):
 def _peak_of_a_sweep(tmp_path, n: int, overrides) -> tuple[float, object]:
     """(the peak of the arrays tracemalloc sees while a sweep of n x n points runs, its
     spec); tracing is on."""
-    from drillsweep.config import compose_config
-
     cfg = compose_config(
         *FAST, f"grid.n_omega0={n}", f"grid.n_nu={n}", *overrides, *outputs(tmp_path, f"m{n}")
     )

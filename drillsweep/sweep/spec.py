@@ -116,13 +116,16 @@ class SweepSpec:
     def slice_points(self, index: int, cells=None) -> tuple[np.ndarray, np.ndarray]:
         """(ω0, ν) of slice ``index``'s points at the flat plane indices ``cells`` (every
         point of its plane, in C order, where None), computed from the plane's axes."""
-        if not self.in_omega0_nu and cells is None:  # the law's inverse of eq. 10 per point
-            return self._driller_plane_points(index)
-        physics = self.slices[index]
-        where = _where(self._slice_values[index])
-        return plane_points(*self.plane, physics.drillstring, physics.law, where, cells)
+        if self.in_omega0_nu:  # a product of the axes: just the cells asked
+            physics = self.slices[index]
+            where = _where(self._slice_values[index])
+            return plane_points(*self.plane, physics.drillstring, physics.law, where, cells)
+        every = self._driller_plane_points(index)
+        return every if cells is None else (every[0][cells], every[1][cells])
 
     def _driller_plane_points(self, index: int) -> tuple[np.ndarray, np.ndarray]:
+        """The driller's plane of slice ``index``, computed once: the law's inverse of
+        eq. 10 at every point."""
         if index not in self._driller_points:
             physics = self.slices[index]
             where = _where(self._slice_values[index])
@@ -131,7 +134,7 @@ class SweepSpec:
         return self._driller_points[index]
 
     @functools.cached_property
-    def _driller_points(self) -> dict:  # slice -> (ω0, ν), computed once each
+    def _driller_points(self) -> dict:  # slice -> (ω0, ν)
         return {}
 
     def points(self, indices) -> tuple[np.ndarray, np.ndarray]:
@@ -143,11 +146,7 @@ class SweepSpec:
         for index in np.unique(slice_of):
             chosen = slice_of == index
             cells = indices[chosen] - index * self.plane_size
-            if self.in_omega0_nu:
-                omega0[chosen], nu[chosen] = self.slice_points(int(index), cells)
-            else:
-                every = self.slice_points(int(index))
-                omega0[chosen], nu[chosen] = every[0][cells], every[1][cells]
+            omega0[chosen], nu[chosen] = self.slice_points(int(index), cells)
         return omega0, nu
 
     @functools.cached_property

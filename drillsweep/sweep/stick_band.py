@@ -23,7 +23,7 @@ from ..irregular import (
 from ..labels import FAILED, STATIONARY
 from ..outputs import LABEL_CODES, METRIC_INDEX
 from ..storage import SweepResults
-from .labelling import label_points
+from .labelling import label_metrics
 from .runner import execute
 from .spec import SweepSpec
 from .summary import SweepSummary
@@ -95,8 +95,7 @@ def stage_variables(spec: SweepSpec, stage: StageResult, metrics: np.ndarray) ->
         return stage.values[:, STAGE_INDEX[name]].reshape(shape)
 
     motion = np.nan_to_num(stage.values[:, STAGE_INDEX["motion"]]).astype(np.int8)
-    window = SweepResults(np.zeros(len(motion), np.int8), metrics, None, None)
-    window_labels = label_points(spec, window)
+    window_labels = label_metrics(spec, np.zeros(len(motion), np.int8), metrics)
     motion[(motion == 0) & (window_labels == LABEL_CODES["stationary"])] = SETTLED
     motion[(motion == 0) & (metrics[:, METRIC_INDEX["early_stop"]] == 2.0)] = PERIODIC
     data = {
